@@ -1,0 +1,224 @@
+"""All MPI communication of mpisph: strips along x, ghosts, migration, balance, reductions.
+
+The flume is cut along x into one strip per rank, strip r owning the particles with
+edges[r] <= x < edges[r + 1] (edges[0] = -inf, edges[-1] = +inf). Before each pair sum a rank
+receives ghost copies of its neighbours' particles that lie within the kernel support of its
+edges; strips are never narrower than that support, so ghosts only ever come from the two
+neighbouring ranks. Migration and rebalancing use one all-to-all, so a particle can move any
+number of strips at once.
+"""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+from mpi4py import MPI
+
+from .errors import CaseError, RunError
+
+TAG_GHOST_LEFT = 11
+TAG_GHOST_RIGHT = 12
+
+# fields carried by ghosts and by migrating particles, packed as float64 columns
+GHOST_FIELDS = ("x", "z", "u", "w", "rho", "mass", "kind", "gid")
+
+
+def pack(fields: dict, names, mask=None) -> np.ndarray:
+    cols = [np.asarray(fields[n] if mask is None else fields[n][mask], dtype=np.float64) for n in names]
+    return np.ascontiguousarray(np.stack(cols, axis=1)) if cols[0].size else np.empty((0, len(names)))
+
+
+def unpack(buffer: np.ndarray, names, dtypes: dict) -> dict:
+    return {n: np.ascontiguousarray(buffer[:, k]).astype(dtypes[n]) for k, n in enumerate(names)}
+
+
+class Decomposition:
+    """One strip per rank; answers where particles belong and moves them there."""
+
+    def __init__(self, comm, support: float, x_origin: float, cell_size: float, ncols_global: int,
+                 boundary_weight: float = 0.4):
+        self.comm = comm
+        self.rank = comm.Get_rank()
+        self.size = comm.Get_size()
+        self.support = support
+        self.x_origin = x_origin
+        self.cell_size = cell_size
+        self.ncols_global = ncols_global
+        self.boundary_weight = boundary_weight
+        self.edges = np.array([-np.inf] + [np.inf] * self.size)
+        self.left = self.rank - 1 if self.rank > 0 else MPI.PROC_NULL
+        self.right = self.rank + 1 if self.rank < self.size - 1 else MPI.PROC_NULL
+        self.last_imbalance = 0.0
+        self.rebalances = 0
+        self.timers = {"halo": 0.0, "migration": 0.0}
+
+    # -- placement -------------------------------------------------------------------------------
+    @property
+    def lo(self) -> float:
+        return self.edges[self.rank]
+
+    @property
+    def hi(self) -> float:
+        return self.edges[self.rank + 1]
+
+    def owner_of(self, x: np.ndarray) -> np.ndarray:
+        return np.searchsorted(self.edges[1:-1], x, side="right")
+
+    def column_work(self, x: np.ndarray, kind: np.ndarray) -> np.ndarray:
+        """Global work per cell column: fluid particles count 1, boundary ones boundary_weight."""
+        col = np.clip(np.floor((x - self.x_origin) / self.cell_size).astype(np.int64), 0,
+                      self.ncols_global - 1)
+        weight = np.where(kind == 0, 1.0, self.boundary_weight)
+        local = np.bincount(col, weights=weight, minlength=self.ncols_global).astype(np.float64)
+        total = np.empty_like(local)
+        self.comm.Allreduce(local, total, op=MPI.SUM)
+        return total
+
+    def balanced_edges(self, work: np.ndarray) -> np.ndarray:
+        """Cut at column boundaries so each strip holds about 1/size of the work and is at least
+        one kernel support (rounded up to whole columns) wide."""
+        min_cols = int(np.ceil(self.support / self.cell_size))
+        ncols = work.size
+        if self.size * min_cols > ncols:
+            raise CaseError(f"{self.size} ranks need strips narrower than the kernel support "
+                            f"({self.support:.4g} m); use at most {max(1, ncols // min_cols)} ranks")
+        cumulative = np.concatenate([[0.0], np.cumsum(work)])
+        cuts = []
+        previous = 0
+        for r in range(1, self.size):
+            target = cumulative[-1] * r / self.size
+            cut = int(np.searchsorted(cumulative, target))
+            cut = max(cut, previous + min_cols)
+            cut = min(cut, ncols - (self.size - r) * min_cols)
+            cuts.append(cut)
+            previous = cut
+        edges = [-np.inf] + [self.x_origin + c * self.cell_size for c in cuts] + [np.inf]
+        return np.array(edges)
+
+    def imbalance(self, work: np.ndarray, edges: np.ndarray) -> float:
+        centres = self.x_origin + (np.arange(work.size) + 0.5) * self.cell_size
+        owner = np.searchsorted(edges[1:-1], centres, side="right")
+        per_rank = np.bincount(owner, weights=work, minlength=self.size)
+        mean = per_rank.mean()
+        return float(per_rank.max() / mean - 1.0) if mean > 0 else 0.0
+
+    def set_edges(self, edges: np.ndarray) -> None:
+        self.edges = np.asarray(edges, dtype=np.float64)
+        widths = np.diff(self.edges[1:-1])
+        if widths.size and widths.min() < self.support:
+            raise RunError(f"a strip became narrower than the kernel support ({widths.min():.4g} m)")
+
+    def rebalance(self, fields: dict, threshold: float, force: bool = False) -> dict:
+        """Move the edges to even out the work if it is unbalanced by more than threshold."""
+        if self.size == 1:
+            return fields
+        work = self.column_work(fields["x"], fields["kind"])
+        self.last_imbalance = self.imbalance(work, self.edges)
+        if force or self.last_imbalance > threshold:
+            self.set_edges(self.balanced_edges(work))
+            self.rebalances += 1
+            self.last_imbalance = self.imbalance(work, self.edges)
+            return self.migrate(fields)
+        return fields
+
+    # -- communication ---------------------------------------------------------------------------
+    def migrate(self, fields: dict) -> dict:
+        """Send every particle to the rank whose strip holds its x; return what this rank now owns."""
+        t0 = MPI.Wtime()
+        if self.size == 1:
+            return fields
+        names = tuple(fields)
+        dest = self.owner_of(fields["x"])
+        staying = dest == self.rank
+        if self.comm.allreduce(int((~staying).sum()), op=MPI.SUM) == 0:
+            self.timers["migration"] += MPI.Wtime() - t0
+            return fields
+        order = np.argsort(dest, kind="stable")
+        send = pack(fields, names)[order]
+        send_counts = np.bincount(dest, minlength=self.size).astype(np.int64)
+        recv_counts = np.empty(self.size, np.int64)
+        self.comm.Alltoall(send_counts, recv_counts)
+        width = len(names)
+        recv = np.empty((int(recv_counts.sum()), width))
+        self.comm.Alltoallv([send, send_counts * width, MPI.DOUBLE],
+                            [recv, recv_counts * width, MPI.DOUBLE])
+        dtypes = {n: fields[n].dtype for n in names}
+        out = unpack(recv, names, dtypes)
+        self.timers["migration"] += MPI.Wtime() - t0
+        return out
+
+    def exchange_ghosts(self, fields: dict) -> dict:
+        """Ghost copies of the neighbours' particles within the kernel support of this strip."""
+        t0 = MPI.Wtime()
+        names = GHOST_FIELDS
+        dtypes = {n: fields[n].dtype for n in names}
+        if self.size == 1:
+            return {n: np.empty(0, dtypes[n]) for n in names}
+        x = fields["x"]
+        to_left = pack(fields, names, x < self.lo + self.support) if self.left != MPI.PROC_NULL else None
+        to_right = pack(fields, names, x >= self.hi - self.support) if self.right != MPI.PROC_NULL else None
+        received = []
+        for target, source, payload, tag in ((self.left, self.right, to_left, TAG_GHOST_LEFT),
+                                             (self.right, self.left, to_right, TAG_GHOST_RIGHT)):
+            count_out = np.array([payload.shape[0] if payload is not None else 0], np.int64)
+            count_in = np.zeros(1, np.int64)
+            self.comm.Sendrecv(count_out, dest=target, sendtag=tag, recvbuf=count_in, source=source,
+                               recvtag=tag)
+            buffer = np.empty((int(count_in[0]), len(names)))
+            send = payload if payload is not None else np.empty((0, len(names)))
+            self.comm.Sendrecv(send, dest=target, sendtag=tag + 100, recvbuf=buffer, source=source,
+                               recvtag=tag + 100)
+            if source != MPI.PROC_NULL:
+                received.append(buffer)
+        ghosts = np.concatenate(received) if received else np.empty((0, len(names)))
+        self.timers["halo"] += MPI.Wtime() - t0
+        return unpack(ghosts, names, dtypes)
+
+    # -- reductions ------------------------------------------------------------------------------
+    def min(self, values) -> np.ndarray:
+        """Element-wise global minimum; a rank with no particles passes +inf."""
+        local = np.asarray(values, dtype=np.float64)
+        out = np.empty_like(local)
+        self.comm.Allreduce(local, out, op=MPI.MIN)
+        return out
+
+    def sum(self, values) -> np.ndarray:
+        local = np.asarray(values, dtype=np.float64)
+        out = np.empty_like(local)
+        self.comm.Allreduce(local, out, op=MPI.SUM)
+        return out
+
+    def max_to_root(self, values) -> np.ndarray | None:
+        """Element-wise maximum on rank 0 (gauges: a rank that does not own a gauge passes -inf)."""
+        local = np.asarray(values, dtype=np.float64)
+        out = np.empty_like(local) if self.rank == 0 else None
+        self.comm.Reduce(local, out, op=MPI.MAX, root=0)
+        return out
+
+    def gather_to_root(self, fields: dict, names) -> dict | None:
+        """All particles on rank 0, sorted by global id."""
+        local = pack(fields, names)
+        counts = self.comm.gather(local.shape[0], root=0)
+        if self.rank == 0:
+            recv = np.empty((sum(counts), len(names)))
+            self.comm.Gatherv(local, [recv, np.array(counts) * len(names), MPI.DOUBLE], root=0)
+            out = unpack(recv, names, {n: fields[n].dtype for n in names})
+            order = np.argsort(out["gid"])
+            return {n: v[order] for n, v in out.items()}
+        self.comm.Gatherv(local, None, root=0)
+        return None
+
+    def bcast(self, value):
+        return self.comm.bcast(value, root=0)
+
+    def barrier(self):
+        self.comm.Barrier()
+
+    def abort(self, message: str, code: int = 3) -> None:
+        """End every rank now: the failing rank's message, then MPI_Abort."""
+        tag = f"[rank {self.rank}/{self.size}] " if self.size > 1 else ""
+        sys.stderr.write(f"mpisph: error: {tag}{message}\n")
+        sys.stderr.flush()
+        sys.stdout.flush()
+        self.comm.Abort(code)

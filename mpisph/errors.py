@@ -1,0 +1,24 @@
+"""The error contract.
+
+CaseError: a problem with the input, found before any heavy work; one line, exit code 2.
+RunError: the run failed while computing (NaN, density out of band, time step collapse, lost
+particles, a failed rank); one line naming rank, step and time, exit code 3.
+Interrupted: SIGINT or SIGTERM; a checkpoint was written, exit code 130 or 143.
+"""
+
+EXIT_INPUT = 2
+EXIT_RUNTIME = 3
+
+
+class CaseError(Exception):
+    """Bad input: the message names the problem and the fix."""
+
+
+class RunError(Exception):
+    """The run stopped itself: the message names rank, step, time and cause."""
+
+
+class Interrupted(Exception):
+    def __init__(self, signum: int, message: str):
+        super().__init__(message)
+        self.signum = signum

@@ -1,0 +1,518 @@
+"""The time loop: particles on strips, two pair sums a step, gauges, output, failure handling."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import time
+from pathlib import Path
+
+import numba as nb
+import numpy as np
+
+from . import __version__
+from .decomposition import Decomposition
+from .errors import Interrupted, RunError
+from .gauges import make_gauges, point_velocities, surface_elevations
+from .geometry import FIELDS, build
+from .kernels import KERNELS
+from .sph import FLUID, PADDLE, WALL, compute_rates, shepard_density, state_is_bad, time_step
+from .wavemaker import make_wavemaker
+
+RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")
+FAULT_ENV = "MPISPH_TEST_FAULT"  # test-only fault injection: "kind:rank:step"
+
+
+@nb.njit(cache=True)
+def _predict(n, kind, x, z, u, w, rho, drho, ax, az, xu, xw, dt_half, rho0, symplectic,
+             ox, oz, ou, ow, orho):
+    """Half step: SPHysics predictor (positions with XSPH) or the symplectic predictor."""
+    for i in range(n):
+        r = rho[i] + dt_half * drho[i]
+        if kind[i] == FLUID:
+            ou[i] = u[i] + dt_half * ax[i]
+            ow[i] = w[i] + dt_half * az[i]
+            if symplectic:
+                ox[i] = x[i] + dt_half * u[i]
+                oz[i] = z[i] + dt_half * w[i]
+            else:
+                ox[i] = x[i] + dt_half * (u[i] + xu[i])
+                oz[i] = z[i] + dt_half * (w[i] + xw[i])
+            orho[i] = r
+        else:
+            # dynamic boundaries never go below rho0, so they never pull fluid in (DualSPHysics)
+            ox[i] = x[i]
+            oz[i] = z[i]
+            ou[i] = u[i]
+            ow[i] = w[i]
+            orho[i] = max(r, rho0)
+
+
+@nb.njit(cache=True)
+def _correct(n, kind, x, z, u, w, rho, hu, hw, hrho, drho, ax, az, xu, xw, dt, rho0, symplectic):
+    """Full step from the rates at the half step, in place on (x, z, u, w, rho).
+
+    predictor-corrector: phi^{n+1} = phi^n + dt dphi/dt|^{n+1/2} (SPHysics);
+    symplectic: v^{n+1} = v^n + dt F^{n+1/2}, r^{n+1} = r^n + dt (v^n + v^{n+1}) / 2,
+    rho^{n+1} = rho^n (2 - eps) / (2 + eps), eps = -dt D^{n+1/2} / rho^{n+1/2} (DualSPHysics)."""
+    for i in range(n):
+        if symplectic:
+            eps = -dt * drho[i] / hrho[i]
+            r = rho[i] * (2.0 - eps) / (2.0 + eps)
+        else:
+            r = rho[i] + dt * drho[i]
+        if kind[i] == FLUID:
+            un = u[i] + dt * ax[i]
+            wn = w[i] + dt * az[i]
+            if symplectic:
+                x[i] += 0.5 * dt * (u[i] + un) + dt * xu[i]
+                z[i] += 0.5 * dt * (w[i] + wn) + dt * xw[i]
+            else:
+                x[i] += dt * (hu[i] + xu[i])
+                z[i] += dt * (hw[i] + xw[i])
+            u[i] = un
+            w[i] = wn
+            rho[i] = r
+        else:
+            rho[i] = max(r, rho0)
+
+
+class StopFlag:
+    """Set by SIGINT/SIGTERM; read once a step through the global reduction."""
+
+    def __init__(self):
+        self.signum = 0
+
+    def install(self):
+        for s in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(s, self._handler)
+
+    def _handler(self, signum, frame):
+        self.signum = signum
+
+
+class Simulation:
+    def __init__(self, case, comm, run_dir: Path | None, log=print, restart_from: Path | None = None):
+        self.case = case
+        self.log = log
+        self.run_dir = run_dir
+        self.kernel = KERNELS[case.particles.kernel]
+        self.h = case.h
+        self.support = self.kernel.support * self.h
+        ph = case.physics
+        self.rho0, self.gamma, self.c0, self.gravity = ph.rho0, ph.gamma, case.c0, ph.gravity
+        self.b_coef = self.c0 ** 2 * self.rho0 / self.gamma
+        self.symplectic = case.integrator.scheme == "symplectic"
+        self.wavemaker = make_wavemaker(case)
+        particles, self.domain = build(case, stroke=self.wavemaker.stroke)
+        self.gauges = make_gauges(case, self.domain)
+        d = self.domain
+        self.cell_size = self.support
+        self.x_origin, self.z_origin = d.x_min, d.z_min
+        self.ncols_global = int(math.ceil((d.x_max - d.x_min) / self.cell_size)) + 1
+        self.nrows = int(math.ceil((d.z_max - d.z_min) / self.cell_size)) + 1
+        self.decomp = Decomposition(comm, self.support, self.x_origin, self.cell_size, self.ncols_global,
+                                    case.decomposition.boundary_weight)
+        self.rank = self.decomp.rank
+        # every rank builds the same particles, then keeps its strip: no communication needed
+        col = np.clip(np.floor((particles["x"] - self.x_origin) / self.cell_size).astype(np.int64), 0,
+                      self.ncols_global - 1)
+        weight = np.where(particles["kind"] == FLUID, 1.0, case.decomposition.boundary_weight)
+        work = np.bincount(col, weights=weight, minlength=self.ncols_global)
+        self.decomp.set_edges(self.decomp.balanced_edges(work))  # CaseError if too many ranks
+        self.initial_counts = np.array([np.sum(particles["kind"] == k) for k in (FLUID, WALL, PADDLE)])
+        self.initial_mass = float(particles["mass"].sum())
+        self.t = 0.0
+        self.step_count = 0
+        self.removed = 0
+        self.next_sample = 0.0
+        self.next_snapshot = 0.0
+        self.next_checkpoint = case.run.checkpoint_interval or math.inf
+        self.stop = StopFlag()
+        self.pairs = 0
+        self.timers = {k: 0.0 for k in ("neighbours_and_forces", "integration", "gauges", "output",
+                                        "shepard")}
+        self.gauge_rows: list[list[float]] = []
+        self.profile_rows: list[list[float]] = []
+        mine = self.decomp.owner_of(particles["x"]) == self.rank
+        self.fields = {k: np.ascontiguousarray(v[mine]) for k, v in particles.items()}
+        self.output = None
+        if restart_from is not None:
+            self._restore(restart_from)
+        self._fault = self._parse_fault()
+
+    # -- helpers ---------------------------------------------------------------------------------
+    @staticmethod
+    def _parse_fault():
+        spec = os.environ.get(FAULT_ENV, "")
+        if not spec:
+            return None
+        kind, rank, step = spec.split(":")
+        return kind, int(rank), int(step)
+
+    def _inject_fault(self):
+        if self._fault is None:
+            return
+        kind, rank, step = self._fault
+        if rank != self.rank or self.step_count != step:
+            return
+        if kind == "exception":
+            raise RuntimeError(f"injected test fault at step {step}")
+        if kind == "nan":
+            if self.fields["rho"].size:
+                self.fields["rho"][0] = np.nan
+        elif kind == "sigterm":
+            os.kill(os.getpid(), signal.SIGTERM)
+        elif kind == "sigkill":
+            os.kill(os.getpid(), signal.SIGKILL)
+        elif kind == "hang":
+            time.sleep(3600)
+
+    def _local(self, f):
+        """Owned particles then ghosts, as the pair sums want them."""
+        ghosts = self.decomp.exchange_ghosts(f)
+        if ghosts["x"].size == 0:
+            return {k: f[k] for k in ghosts}, f["x"].size
+        return {k: np.concatenate([f[k], ghosts[k]]) for k in ghosts}, f["x"].size
+
+    def _columns(self, x):
+        if x.size == 0:
+            return 0, 1
+        lo = int(math.floor((x.min() - self.x_origin) / self.cell_size))
+        hi = int(math.floor((x.max() - self.x_origin) / self.cell_size))
+        return lo, hi - lo + 1
+
+    def rates(self, f):
+        t0 = time.perf_counter()
+        local, n_owned = self._local(f)
+        out = {k: np.empty(n_owned) for k in RATE_NAMES}
+        col_lo, ncols = self._columns(local["x"])
+        ph = self.case.physics
+        self.pairs += compute_rates(
+            n_owned, local["x"], local["z"], local["u"], local["w"], local["rho"], local["mass"],
+            local["kind"], local["gid"], self.x_origin, self.z_origin, self.cell_size, col_lo, ncols,
+            self.nrows, self.kernel.kid, self.h, self.kernel.support, self.rho0, self.b_coef, self.gamma,
+            self.c0, self.gravity, ph.alpha, ph.boundary_viscosity_factor, ph.xsph, ph.delta,
+            out["drho"], out["ax"], out["az"], out["xu"], out["xw"], out["mu"])
+        self.timers["neighbours_and_forces"] += time.perf_counter() - t0
+        return out
+
+    def _move_paddle(self, f, t):
+        paddle = f["kind"] == PADDLE
+        if paddle.any():
+            f["x"][paddle] = f["x_rest"][paddle] + self.wavemaker.position(t)
+            f["u"][paddle] = self.wavemaker.velocity(t)
+
+    def _status(self):
+        """Local failure code: 1 non-finite value, 2 density out of band."""
+        f = self.fields
+        band = self.case.physics.density_band
+        return state_is_bad(f["x"].size, f["x"], f["z"], f["u"], f["w"], f["rho"], self.rho0 * (1 - band),
+                            self.rho0 * (1 + band))
+
+    # -- one step --------------------------------------------------------------------------------
+    def step(self):
+        f = self.fields
+        n = f["x"].size
+        r0 = self.rates(f)
+        dt_f, dt_cv = time_step(n, f["kind"], r0["ax"], r0["az"], r0["mu"], f["rho"], self.rho0, self.c0,
+                                self.gamma, self.h)
+        status = self._status()
+        code = -(status * 100000 + self.rank + 1) if status else 0.0
+        reduced = self.decomp.min([dt_f, dt_cv, code, -float(self.stop.signum)])
+        if reduced[2] < 0:
+            value = int(-reduced[2])
+            cause = {1: "a non-finite value (NaN or infinity) appeared",
+                     2: f"a density left rho0 * (1 +- {self.case.physics.density_band})"}[value // 100000]
+            raise RunError(f"{cause} on rank {value % 100000 - 1} at step {self.step_count}, "
+                           f"t = {self.t:.6f} s; the run is unstable: lower integrator.cfl or raise "
+                           f"physics.coefsound")
+        if reduced[3] < 0:
+            raise Interrupted(int(-reduced[3]), f"stopped by signal {int(-reduced[3])} at step "
+                              f"{self.step_count}, t = {self.t:.6f} s")
+        dt = self.case.integrator.cfl * min(reduced[0], reduced[1])
+        dt = min(dt, self.case.integrator.dt_max, self.case.run.t_end - self.t + 1e-12)
+        if not dt >= self.case.integrator.dt_min:
+            raise RunError(f"the time step collapsed to {dt:.3e} s (below integrator.dt_min = "
+                           f"{self.case.integrator.dt_min:g} s) at step {self.step_count}, t = {self.t:.6f} s;"
+                           f" particles are colliding: check the geometry or lower integrator.cfl")
+        t1 = time.perf_counter()
+        half = {k: np.empty(n) for k in ("x", "z", "u", "w", "rho")}
+        _predict(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], r0["drho"], r0["ax"], r0["az"],
+                 r0["xu"], r0["xw"], 0.5 * dt, self.rho0, self.symplectic,
+                 half["x"], half["z"], half["u"], half["w"], half["rho"])
+        for k in ("mass", "kind", "gid", "x_rest"):
+            half[k] = f[k]
+        self._move_paddle(half, self.t + 0.5 * dt)
+        self.timers["integration"] += time.perf_counter() - t1
+        r1 = self.rates(half)
+        t2 = time.perf_counter()
+        _correct(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], half["u"], half["w"], half["rho"],
+                 r1["drho"], r1["ax"], r1["az"], r1["xu"], r1["xw"], dt, self.rho0, self.symplectic)
+        self.t += dt
+        self.step_count += 1
+        self._move_paddle(f, self.t)
+        self.timers["integration"] += time.perf_counter() - t2
+        self._remove_escaped()
+        self.fields = self.decomp.migrate(self.fields)
+        self._check_counts()
+        if self.step_count % self.case.decomposition.rebalance_interval == 0:
+            self.fields = self.decomp.rebalance(self.fields, self.case.decomposition.imbalance_threshold)
+        self._inject_fault()
+        return dt
+
+    def _remove_escaped(self):
+        f = self.fields
+        d = self.domain
+        out = (f["kind"] == FLUID) & ((f["x"] < d.x_min) | (f["x"] > d.x_max) | (f["z"] < d.z_min)
+                                      | (f["z"] > d.z_max))
+        if out.any():
+            self.removed_local = getattr(self, "removed_local", 0) + int(out.sum())
+            self.fields = {k: v[~out] for k, v in f.items()}
+
+    def _check_counts(self):
+        f = self.fields
+        counts = [np.sum(f["kind"] == k) for k in (FLUID, WALL, PADDLE)]
+        local = np.array(counts + [getattr(self, "removed_local", 0)], dtype=np.float64)
+        total = self.decomp.sum(local)
+        self.removed = int(total[3])
+        expected = self.initial_counts - np.array([self.removed, 0, 0])
+        if not np.array_equal(total[:3].astype(np.int64), expected):
+            raise RunError(f"particle count mismatch after migration at step {self.step_count}: "
+                           f"{total[:3].astype(int).tolist()} by kind, expected {expected.tolist()}; "
+                           f"this is a bug in mpisph, please report it")
+        if self.removed > self.case.run.max_lost_fraction * self.initial_counts[0]:
+            raise RunError(f"{self.removed} fluid particles ({100 * self.removed / self.initial_counts[0]:.2f}%)"
+                           f" left the domain by step {self.step_count}, t = {self.t:.4f} s, more than "
+                           f"run.max_lost_fraction; the flow is escaping: raise the walls or check the case")
+
+    def shepard(self):
+        t0 = time.perf_counter()
+        f = self.fields
+        local, n_owned = self._local(f)
+        col_lo, ncols = self._columns(local["x"])
+        new_rho = np.empty(n_owned)
+        shepard_density(n_owned, local["x"], local["z"], local["rho"], local["mass"], local["kind"],
+                        local["gid"], self.x_origin, self.z_origin, self.cell_size, col_lo, ncols, self.nrows,
+                        self.kernel.kid, self.h, self.kernel.support, new_rho)
+        f["rho"] = new_rho
+        self.timers["shepard"] += time.perf_counter() - t0
+
+    def sample_gauges(self):
+        """Gauges at the end of a step, each computed by the rank owning its x, summed on rank 0."""
+        t0 = time.perf_counter()
+        g = self.gauges
+        local, _ = self._local(self.fields)
+        mine = lambda xs: self.decomp.owner_of(xs) == self.rank  # noqa: E731
+        args = (local["x"], local["z"], local["rho"], local["mass"], local["kind"], self.kernel.kid, self.h,
+                self.kernel.support, self.case.particles.dx)
+        xs = np.concatenate([g.elevation_x, g.profile_x])
+        beds = np.concatenate([g.elevation_bed, g.profile_bed])
+        own = mine(xs)
+        eta = np.zeros(xs.size)
+        if own.any():
+            vals = np.empty(int(own.sum()))
+            surface_elevations(xs[own], beds[own], *args, vals)
+            eta[own] = vals - self.domain.still_water
+        vel = np.zeros(2 * g.velocity_x.size)
+        own_v = mine(g.velocity_x)
+        if own_v.any():
+            uu = np.empty(int(own_v.sum()))
+            ww = np.empty(int(own_v.sum()))
+            point_velocities(g.velocity_x[own_v], g.velocity_z[own_v], local["x"], local["z"], local["u"],
+                             local["w"], local["rho"], local["mass"], local["kind"], self.kernel.kid, self.h,
+                             self.kernel.support, uu, ww)
+            vel[0::2][own_v] = uu
+            vel[1::2][own_v] = ww
+        total = self.decomp.sum(np.concatenate([eta, vel]))  # exactly one rank gives each value
+        if self.rank == 0:
+            ne = g.elevation_x.size
+            self.gauge_rows.append([self.t] + total[:ne].tolist() + total[xs.size:].tolist())
+            if g.profile_x.size:
+                self.profile_rows.append([self.t] + total[ne:xs.size].tolist())
+        self.timers["gauges"] += time.perf_counter() - t0
+
+    # -- run -------------------------------------------------------------------------------------
+    def progress(self, wall0, steps0):
+        elapsed = time.perf_counter() - wall0
+        t_end = self.case.run.t_end
+        rate = (self.t - self._t_start) / elapsed if elapsed > 0 else 0.0
+        left = (t_end - self.t) / rate if rate > 0 else math.inf
+        n = int(self.initial_counts.sum())
+        psps = n * (self.step_count - steps0) / elapsed if elapsed > 0 else 0.0
+        self.log(f"t = {self.t:8.4f} / {t_end:g} s  step {self.step_count:7d}  dt {self._last_dt:.3e} s  "
+                 f"{rate * 60:7.3f} sim-s/min  {psps / 1e6:5.2f} M particle-steps/s  "
+                 f"{_clock(left)} left")
+
+    def run(self, output=None):
+        """Run to t_end. Raises RunError or Interrupted after writing a final checkpoint."""
+        self.output = output
+        self.stop.install()
+        case = self.case
+        wall0 = time.perf_counter()
+        self._t_start = self.t
+        steps0 = self.step_count
+        self._last_dt = 0.0
+        last_progress = wall0
+        sample_dt = 1.0 / case.gauges.sample_rate
+        has_gauges = self.gauges.elevation_x.size + self.gauges.velocity_x.size + self.gauges.profile_x.size
+        if self.step_count == 0:
+            self._move_paddle(self.fields, 0.0)
+            if has_gauges:
+                self.sample_gauges()
+                self.next_sample = sample_dt
+            if output is not None and case.run.snapshot_interval > 0:
+                self._snapshot()
+        try:
+            while self.t < case.run.t_end - 1e-12:
+                self._last_dt = self.step()
+                if case.physics.shepard_interval and self.step_count % case.physics.shepard_interval == 0:
+                    self.shepard()
+                if has_gauges and self.t >= self.next_sample - 1e-12:
+                    self.sample_gauges()
+                    while self.next_sample <= self.t + 1e-12:
+                        self.next_sample += sample_dt
+                if output is not None:
+                    if case.run.snapshot_interval > 0 and self.t >= self.next_snapshot - 1e-12:
+                        self._snapshot()
+                    if self.t >= self.next_checkpoint - 1e-12:
+                        self._checkpoint()
+                        while self.next_checkpoint <= self.t + 1e-12:
+                            self.next_checkpoint += case.run.checkpoint_interval
+                now = time.perf_counter()
+                if self.rank == 0 and case.run.progress_interval > 0 and now - last_progress >= \
+                        case.run.progress_interval:
+                    self.progress(wall0, steps0)
+                    last_progress = now
+        except (RunError, Interrupted):
+            if output is not None:
+                self._checkpoint()
+            raise
+        if output is not None:
+            self._checkpoint()
+        self.wall = time.perf_counter() - wall0
+        self.steps_run = self.step_count - steps0
+
+    def _snapshot(self):
+        t0 = time.perf_counter()
+        self.output.snapshot(self.step_count, self.t, self.fields)
+        while self.next_snapshot <= self.t + 1e-12:
+            self.next_snapshot += self.case.run.snapshot_interval
+        self.timers["output"] += time.perf_counter() - t0
+
+    def checkpoint_state(self) -> dict:
+        return {"time": self.t, "step": self.step_count, "removed": self.removed,
+                "removed_local": getattr(self, "removed_local", 0),
+                "next_sample": self.next_sample, "next_snapshot": self.next_snapshot,
+                "next_checkpoint": self.next_checkpoint,
+                "initial_counts": [int(c) for c in self.initial_counts], "initial_mass": self.initial_mass}
+
+    def _checkpoint(self):
+        t0 = time.perf_counter()
+        self.flush_gauges()
+        self.output.checkpoint(self.step_count, self.t, self.fields, self.checkpoint_state())
+        self.timers["output"] += time.perf_counter() - t0
+
+    def _restore(self, run_dir: Path):
+        from .output import load_checkpoint
+
+        state, everything = load_checkpoint(run_dir)
+        mine = self.decomp.owner_of(everything["x"]) == self.rank
+        self.fields = {k: np.ascontiguousarray(everything[k][mine]) for k in FIELDS}
+        self.t = float(state["time"])
+        self.step_count = int(state["step"])
+        self.removed = int(state["removed"])
+        # the lost particles are counted on rank 0 from now on
+        self.removed_local = self.removed if self.rank == 0 else 0
+        self.next_sample = float(state["next_sample"])
+        self.next_snapshot = float(state["next_snapshot"])
+        self.next_checkpoint = float(state["next_checkpoint"])
+        self.initial_counts = np.array(state["initial_counts"], dtype=np.int64)
+        self.initial_mass = float(state["initial_mass"])
+        self._truncate_gauges()
+
+    # -- gauge files (rank 0) --------------------------------------------------------------------
+    def write_gauge_headers(self):
+        if self.rank != 0 or self.run_dir is None:
+            return
+        (self.run_dir / "gauges.json").write_text(json.dumps(self.gauges.describe(self.domain.still_water),
+                                                             indent=1))
+        if self.step_count == 0:
+            (self.run_dir / "gauges.csv").write_text(",".join(self.gauges.columns) + "\n")
+            if self.gauges.profile_x.size:
+                header = ["time [s]"] + [f"eta x {x:.3f} m [m]" for x in self.gauges.profile_x]
+                (self.run_dir / "profile.csv").write_text(",".join(header) + "\n")
+
+    def flush_gauges(self):
+        if self.rank != 0 or self.run_dir is None:
+            return
+        for name, rows in (("gauges.csv", self.gauge_rows), ("profile.csv", self.profile_rows)):
+            if rows:
+                with open(self.run_dir / name, "a") as fh:
+                    fh.writelines(",".join(f"{v:.6g}" if i else f"{v:.6f}" for i, v in enumerate(r)) + "\n"
+                                  for r in rows)
+                rows.clear()
+
+    def _truncate_gauges(self):
+        """On restart, drop gauge rows written after the checkpoint's time."""
+        if self.rank != 0 or self.run_dir is None:
+            return
+        for name in ("gauges.csv", "profile.csv"):
+            path = self.run_dir / name
+            if not path.exists():
+                continue
+            lines = path.read_text().splitlines(keepends=True)
+            kept = lines[:1] + [ln for ln in lines[1:] if float(ln.split(",", 1)[0]) <= self.t + 1e-9]
+            tmp = path.with_suffix(".csv.tmp")
+            tmp.write_text("".join(kept))
+            os.replace(tmp, path)
+
+    def summary(self) -> dict:
+        f = self.fields
+        mass = float(self.decomp.sum([f["mass"].sum()])[0])
+        local_n = f["x"].size
+        counts = self.decomp.comm.gather(local_n, root=0)
+        pairs = float(self.decomp.sum([self.pairs])[0])
+        n = int(self.initial_counts.sum())
+        wall = getattr(self, "wall", 0.0)
+        steps = getattr(self, "steps_run", 0)
+        timers = {k: float(v) for k, v in self.timers.items()}
+        timers.update({k: float(v) for k, v in self.decomp.timers.items()})
+        out = {
+            "mpisph_version": __version__,
+            "case": self.case.case.name,
+            "ranks": self.decomp.size,
+            "steps": self.step_count,
+            "steps_this_run": steps,
+            "simulated_time_s": self.t,
+            "wall_time_s": wall,
+            "particles": {"fluid": int(self.initial_counts[0]), "wall": int(self.initial_counts[1]),
+                          "paddle": int(self.initial_counts[2]), "total": n},
+            "fluid_particles_removed": self.removed,
+            "particle_steps_per_s": n * steps / wall if wall > 0 else 0.0,
+            "pair_interactions": pairs,
+            "mass_start_kg_per_m": self.initial_mass,
+            "mass_end_kg_per_m": mass,
+            "particles_per_rank": counts,
+            "load_imbalance": self.decomp.last_imbalance,
+            "rebalances": self.decomp.rebalances,
+            "strip_edges_m": [float(e) for e in self.decomp.edges[1:-1]],
+            "time_split_s_rank0": timers,
+            "paddle_stroke_m": self.wavemaker.stroke,
+            "h_m": self.h,
+            "c0_m_per_s": self.c0,
+        }
+        if self.output is not None:
+            out["output_bytes"] = self.output.bytes_written()
+            out["output_seconds"] = timers["output"]
+        return out
+
+
+def _clock(seconds: float) -> str:
+    if not math.isfinite(seconds):
+        return "--:--"
+    seconds = int(seconds)
+    return f"{seconds // 3600:d}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+

@@ -1,0 +1,327 @@
+"""Weakly compressible SPH pair sums, as pure Numba functions over flat arrays.
+
+Formulas: ../shared/reference/README.md section 3 (SPHysics, Gomez-Gesteira et al. 2012). Nothing
+here knows about ranks: a caller passes the owned particles first and ghost copies after them.
+
+Every neighbour sum is independent of how the particles are split over ranks: particles are
+binned on one global cell grid, ordered by (cell column, cell row, global id), and each pair is
+visited once in that order with its term added to both particles. The additions a particle
+receives therefore come in the same order whatever else a rank holds, so 1, 2 or 3 ranks give
+bitwise the same result. Fast-math reassociation is left out for the same reason.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+from .kernels import kernel_g, kernel_w
+
+FLUID = 0
+WALL = 1
+PADDLE = 2
+
+# everything of fast-math but reassociation, which would let the summation order vary
+FASTMATH = {"nnan", "ninf", "nsz", "arcp", "contract", "afn"}
+
+
+@nb.njit(cache=True)
+def bin_particles(x, z, gid, x_origin, z_origin, cell_size, col_lo, ncols, nrows):
+    """Order particles by (column, row, global id) on the global grid.
+
+    Returns (order, cell_start): order[k] is the k-th particle in that order, and the particles
+    of local cell c = column * nrows + row are order[cell_start[c]:cell_start[c + 1]].
+    Counting sort by cell, then insertion sort by global id inside each (small) cell.
+    """
+    n = x.size
+    ncell = ncols * nrows
+    cell = np.empty(n, np.int64)
+    for i in range(n):
+        cx = int(math.floor((x[i] - x_origin) / cell_size)) - col_lo
+        cz = int(math.floor((z[i] - z_origin) / cell_size))
+        cx = min(max(cx, 0), ncols - 1)
+        cz = min(max(cz, 0), nrows - 1)
+        cell[i] = cx * nrows + cz
+    cell_start = np.zeros(ncell + 1, np.int64)
+    for i in range(n):
+        cell_start[cell[i] + 1] += 1
+    for c in range(ncell):
+        cell_start[c + 1] += cell_start[c]
+    fill = cell_start[:-1].copy()
+    order = np.empty(n, np.int64)
+    for i in range(n):
+        c = cell[i]
+        order[fill[c]] = i
+        fill[c] += 1
+    for c in range(ncell):
+        for k in range(cell_start[c] + 1, cell_start[c + 1]):
+            item = order[k]
+            key = gid[item]
+            m = k - 1
+            while m >= cell_start[c] and gid[order[m]] > key:
+                order[m + 1] = order[m]
+                m -= 1
+            order[m + 1] = item
+    return order, cell_start
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def equation_of_state(rho, rho0, b_coef, gamma, c0, p, c):
+    """Tait: P = B ((rho/rho0)^gamma - 1), c = c0 (rho/rho0)^((gamma-1)/2) (Monaghan 1994)."""
+    half = 0.5 * (gamma - 1.0)
+    for i in range(rho.size):
+        ratio = rho[i] / rho0
+        p[i] = b_coef * (ratio ** gamma - 1.0)
+        c[i] = c0 * ratio ** half
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
+                  x_origin, z_origin, cell_size, col_lo, ncols, nrows,
+                  kid, h, support, rho0, b_coef, gamma, c0, gravity,
+                  alpha, boundary_viscosity_factor, xsph, delta,
+                  drho_out, ax_out, az_out, xu_out, xw_out, mu_out):
+    """Rates of the owned particles (the first n_owned) from all pairs within the kernel support.
+
+    continuity  d rho_a/dt = sum_b m_b v_ab . grad_a W_ab  (+ delta-SPH diffusion, fluid pairs)
+    momentum    d v_a/dt   = -sum_b m_b (P_a/rho_a^2 + P_b/rho_b^2 + Pi_ab) grad_a W_ab + g
+    Pi_ab = -alpha c_ab mu_ab / rho_ab for v_ab . r_ab < 0 (Monaghan 1992), alpha scaled by
+    boundary_viscosity_factor between fluid and boundary particles; XSPH (Monaghan 1989)
+    eps sum_b m_b / rho_ab v_ba W_ab into xu, xw; mu_out the largest |h v_ab . r_ab / (r^2 + eta^2)|
+    for the Monaghan & Kos time step. Boundary particles get continuity only.
+    Returns the number of interacting pairs.
+    """
+    n = x.size
+    order, cell_start = bin_particles(x, z, gid, x_origin, z_origin, cell_size, col_lo, ncols, nrows)
+    sx = np.empty(n)
+    sz = np.empty(n)
+    su = np.empty(n)
+    sw = np.empty(n)
+    srho = np.empty(n)
+    sm = np.empty(n)
+    skind = np.empty(n, np.int8)
+    sghost = np.empty(n, np.bool_)
+    for k in range(n):
+        i = order[k]
+        sx[k] = x[i]
+        sz[k] = z[i]
+        su[k] = u[i]
+        sw[k] = w[i]
+        srho[k] = rho[i]
+        sm[k] = mass[i]
+        skind[k] = kind[i]
+        sghost[k] = i >= n_owned
+    sp = np.empty(n)
+    sc = np.empty(n)
+    equation_of_state(srho, rho0, b_coef, gamma, c0, sp, sc)
+    spr2 = np.empty(n)
+    for k in range(n):
+        spr2[k] = sp[k] / (srho[k] * srho[k])
+
+    drho = np.zeros(n)
+    ax = np.zeros(n)
+    az = np.zeros(n)
+    xu = np.zeros(n)
+    xw = np.zeros(n)
+    mu = np.zeros(n)
+
+    inv_h = 1.0 / h
+    inv_h2 = inv_h * inv_h
+    inv_h4 = inv_h2 * inv_h2
+    support2 = (support * h) ** 2
+    eta2 = 0.01 * h * h
+    # delta-SPH with the linear hydrostatic density difference removed (Antuono et al. 2012)
+    diffusion = 2.0 * delta * h * c0
+    hydro = rho0 * gravity / (c0 * c0)
+    npair = 0
+
+    for cx in range(ncols):
+        for cz in range(nrows):
+            c = cx * nrows + cz
+            end_same = cell_start[c + 2] if cz + 1 < nrows else cell_start[c + 1]
+            if cx + 1 < ncols:
+                nb0 = cell_start[(cx + 1) * nrows + max(cz - 1, 0)]
+                nb1 = cell_start[(cx + 1) * nrows + min(cz + 1, nrows - 1) + 1]
+            else:
+                nb0 = 0
+                nb1 = 0
+            for a in range(cell_start[c], cell_start[c + 1]):
+                xa = sx[a]
+                za = sz[a]
+                ua = su[a]
+                wa = sw[a]
+                rhoa = srho[a]
+                ma = sm[a]
+                fluid_a = skind[a] == FLUID
+                ghost_a = sghost[a]
+                pra = spr2[a]
+                ca = sc[a]
+                d_a = 0.0
+                ax_a = 0.0
+                az_a = 0.0
+                xu_a = 0.0
+                xw_a = 0.0
+                mu_a = mu[a]
+                for part in range(2):
+                    if part == 0:
+                        j0 = a + 1
+                        j1 = end_same
+                    else:
+                        j0 = nb0
+                        j1 = nb1
+                    for b in range(j0, j1):
+                        fluid_b = skind[b] == FLUID
+                        if not (fluid_a or fluid_b):
+                            continue
+                        if ghost_a and sghost[b]:
+                            continue
+                        rx = xa - sx[b]
+                        rz = za - sz[b]
+                        r2 = rx * rx + rz * rz
+                        if r2 >= support2:
+                            continue
+                        npair += 1
+                        q = math.sqrt(r2) * inv_h
+                        g = kernel_g(kid, q) * inv_h4  # grad_a W_ab = r_ab * g
+                        mb = sm[b]
+                        rhob = srho[b]
+                        vx = ua - su[b]
+                        vz = wa - sw[b]
+                        vdotr = vx * rx + vz * rz
+                        dcont = vdotr * g
+                        d_a += mb * dcont
+                        drho[b] += ma * dcont
+                        if delta > 0.0 and fluid_a and fluid_b:
+                            dif = diffusion * ((rhob - rhoa) - hydro * rz) * (-r2 * g) / (r2 + eta2)
+                            d_a += dif * mb / rhob
+                            drho[b] -= dif * ma / rhoa
+                        mu_ab = h * vdotr / (r2 + eta2)
+                        pair_coef = pra + spr2[b]
+                        if vdotr < 0.0:
+                            alpha_ab = alpha if (fluid_a and fluid_b) else alpha * boundary_viscosity_factor
+                            pair_coef -= alpha_ab * 0.5 * (ca + sc[b]) * mu_ab / (0.5 * (rhoa + rhob))
+                        fx = pair_coef * g * rx
+                        fz = pair_coef * g * rz
+                        ax_a -= mb * fx
+                        az_a -= mb * fz
+                        ax[b] += ma * fx
+                        az[b] += ma * fz
+                        amu = abs(mu_ab)
+                        if amu > mu_a:
+                            mu_a = amu
+                        if amu > mu[b]:
+                            mu[b] = amu
+                        if xsph > 0.0 and fluid_a and fluid_b:
+                            wx = xsph * kernel_w(kid, q) * inv_h2 / (0.5 * (rhoa + rhob))
+                            xu_a -= mb * wx * vx
+                            xw_a -= mb * wx * vz
+                            xu[b] += ma * wx * vx
+                            xw[b] += ma * wx * vz
+                drho[a] += d_a
+                ax[a] += ax_a
+                az[a] += az_a
+                xu[a] += xu_a
+                xw[a] += xw_a
+                mu[a] = mu_a
+
+    for k in range(n):
+        i = order[k]
+        if i < n_owned:
+            drho_out[i] = drho[k]
+            if skind[k] == FLUID:
+                ax_out[i] = ax[k]
+                az_out[i] = az[k] - gravity
+            else:
+                ax_out[i] = 0.0
+                az_out[i] = 0.0
+            xu_out[i] = xu[k]
+            xw_out[i] = xw[k]
+            mu_out[i] = mu[k]
+    return npair
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
+def shepard_density(n_owned, x, z, rho, mass, kind, gid,
+                    x_origin, z_origin, cell_size, col_lo, ncols, nrows, kid, h, support, rho_out):
+    """Shepard filter of fluid density: rho_a = sum_b m_b W_ab / sum_b (m_b / rho_b) W_ab over
+    fluid particles, the particle itself included (Colagrossi & Landrini 2003)."""
+    n = x.size
+    order, cell_start = bin_particles(x, z, gid, x_origin, z_origin, cell_size, col_lo, ncols, nrows)
+    num = np.zeros(n)
+    den = np.zeros(n)
+    inv_h = 1.0 / h
+    support2 = (support * h) ** 2
+    w0 = kernel_w(kid, 0.0)
+    for k in range(n):
+        i = order[k]
+        if kind[i] == FLUID:
+            num[k] = mass[i] * w0
+            den[k] = mass[i] / rho[i] * w0
+    for cx in range(ncols):
+        for cz in range(nrows):
+            c = cx * nrows + cz
+            end_same = cell_start[c + 2] if cz + 1 < nrows else cell_start[c + 1]
+            if cx + 1 < ncols:
+                nb0 = cell_start[(cx + 1) * nrows + max(cz - 1, 0)]
+                nb1 = cell_start[(cx + 1) * nrows + min(cz + 1, nrows - 1) + 1]
+            else:
+                nb0 = 0
+                nb1 = 0
+            for ka in range(cell_start[c], cell_start[c + 1]):
+                a = order[ka]
+                if kind[a] != FLUID:
+                    continue
+                for part in range(2):
+                    j0 = ka + 1 if part == 0 else nb0
+                    j1 = end_same if part == 0 else nb1
+                    for kb in range(j0, j1):
+                        b = order[kb]
+                        if kind[b] != FLUID or (a >= n_owned and b >= n_owned):
+                            continue
+                        rx = x[a] - x[b]
+                        rz = z[a] - z[b]
+                        r2 = rx * rx + rz * rz
+                        if r2 >= support2:
+                            continue
+                        wab = kernel_w(kid, math.sqrt(r2) * inv_h)
+                        num[ka] += mass[b] * wab
+                        den[ka] += mass[b] / rho[b] * wab
+                        num[kb] += mass[a] * wab
+                        den[kb] += mass[a] / rho[a] * wab
+    for k in range(n):
+        i = order[k]
+        if i < n_owned:
+            rho_out[i] = num[k] / den[k] if kind[i] == FLUID else rho[i]
+
+
+@nb.njit(cache=True)
+def time_step(n, kind, ax, az, mu, rho, rho0, c0, gamma, h):
+    """Monaghan & Kos (1999): min over particles of sqrt(h/|f_a|) and h / (c_a + max_b mu_ab).
+    Returns (dt_force, dt_cv); inf where this rank holds no particle."""
+    dt_f = np.inf
+    dt_cv = np.inf
+    half = 0.5 * (gamma - 1.0)
+    for i in range(n):
+        if kind[i] == FLUID:
+            f = math.sqrt(ax[i] * ax[i] + az[i] * az[i])
+            if f > 0.0:
+                dt_f = min(dt_f, math.sqrt(h / f))
+        c = c0 * (rho[i] / rho0) ** half
+        dt_cv = min(dt_cv, h / (c + mu[i]))
+    return dt_f, dt_cv
+
+
+@nb.njit(cache=True)
+def state_is_bad(n, x, z, u, w, rho, rho_low, rho_high):
+    """0 if every value is finite and every density inside the band; 1 for a non-finite value,
+    2 for a density outside the band."""
+    for i in range(n):
+        if not (math.isfinite(x[i]) and math.isfinite(z[i]) and math.isfinite(u[i])
+                and math.isfinite(w[i]) and math.isfinite(rho[i])):
+            return 1
+    for i in range(n):
+        if rho[i] < rho_low or rho[i] > rho_high:
+            return 2
+    return 0
