@@ -26,6 +26,9 @@ KERNELS = ("cubic_spline", "wendland_c2", "quintic_spline", "gaussian")
 INTEGRATORS = ("predictor_corrector", "symplectic")
 GEOMETRIES = ("tank", "dam_break", "flume")
 WAVEMAKERS = ("none", "piston")
+# More particles than this is a typo in dx or length, not a run this code can hold in memory.
+MAX_PARTICLES = 50_000_000
+NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
 
 
 @dataclass(frozen=True)
@@ -210,7 +213,10 @@ def _check_value(where: str, key: Key, value):
     if key.type is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise CaseError(f"{where} must be a number in {key.unit or 'no unit'}, got {value!r}")
-        value = float(value)
+        try:
+            value = float(value)
+        except OverflowError:  # an integer too large for a float
+            raise CaseError(f"{where} = {value:.3e} is out of range; give a smaller number") from None
         if not math.isfinite(value):
             raise CaseError(f"{where} must be finite, got {value!r}")
     elif key.type is int:
@@ -220,7 +226,7 @@ def _check_value(where: str, key: Key, value):
         if not isinstance(value, str):
             raise CaseError(f"{where} must be a string, got {value!r}")
         if key.choices and value not in key.choices:
-            raise CaseError(f"{where} = '{value}' is not one of {', '.join(key.choices)}"
+            raise CaseError(f"{where} = {value!r} is not one of {', '.join(key.choices)}"
                             f"{_suggest(value, key.choices)}")
     elif key.type is list:
         if not isinstance(value, list):
@@ -254,6 +260,8 @@ def load_case(path: str | Path | None = None, text: str | None = None, overrides
     """Read a case file (or text), apply overrides, check everything; raise CaseError on any problem."""
     if text is None:
         path = Path(path)
+        if path.is_dir():
+            raise CaseError(f"case file '{path}' is a directory; give the path of a .toml file (see run/)")
         if not path.is_file():
             raise CaseError(f"case file '{path}' does not exist; give the path of a .toml file (see run/)")
         try:
@@ -275,14 +283,19 @@ def load_case(path: str | Path | None = None, text: str | None = None, overrides
 
 def resolve(raw: dict, where: str = "case", source: str = "") -> Case:
     for section, body in raw.items():
+        owners = [s for s, keys in SCHEMA.items() if section in keys]
+        if not isinstance(body, dict) and section not in SCHEMA and owners:
+            # a key written above its section header, or with the header left out
+            raise CaseError(f"key {section!r} in {where} is outside any section; put it under "
+                            f"[{owners[0]}]")
         if section not in SCHEMA:
-            raise CaseError(f"unknown section [{section}] in {where}{_suggest(section, SCHEMA)}; "
+            raise CaseError(f"unknown section [{section!r}] in {where}{_suggest(section, SCHEMA)}; "
                             f"sections are {', '.join(SCHEMA)}")
         if not isinstance(body, dict):
             raise CaseError(f"'{section}' in {where} must be a table [{section}], not a value")
         for key in body:
             if key not in SCHEMA[section]:
-                raise CaseError(f"unknown key '{section}.{key}' in {where}{_suggest(key, SCHEMA[section])}; "
+                raise CaseError(f"unknown key {section + '.' + key!r} in {where}{_suggest(key, SCHEMA[section])}; "
                                 f"see docs/case-reference.md")
     sections = {}
     for section, keys in SCHEMA.items():
@@ -299,6 +312,11 @@ def check_consistency(case: Case) -> None:
     """Checks across keys: things no single range can express."""
     g, p = case.geometry, case.particles
     h = case.h
+    name = case.case.name
+    # the name becomes the directory runs/<name>: one plain path component
+    if not name or name.startswith(".") or not set(name) <= NAME_CHARS:
+        raise CaseError(f"case.name = {name!r} cannot name a run directory; use letters, digits, '_', '-' "
+                        f"and '.' only, not starting with '.'")
     if h / p.dx < 0.5 or h / p.dx > 4.0:
         raise CaseError(f"particles.h / particles.dx = {h / p.dx:.3f} is outside 0.5..4; choose h between "
                         f"{0.5 * p.dx:.4g} and {4 * p.dx:.4g} m")
@@ -324,8 +342,32 @@ def check_consistency(case: Case) -> None:
         raise CaseError(f"geometry.length = {g.length} m holds fewer than four particles; reduce particles.dx")
     if case.wavemaker.kind != "none" and g.kind != "flume":
         raise CaseError(f"wavemaker.kind = '{case.wavemaker.kind}' needs geometry.kind = 'flume'")
+    if case.c0 <= 0:
+        raise CaseError("the speed of sound is zero (physics.gravity = 0 and physics.c0 = 0); set physics.c0")
     if case.integrator.dt_min >= case.integrator.dt_max:
         raise CaseError("integrator.dt_min must be below integrator.dt_max")
+    if not case.c0 > 0:
+        raise CaseError("the speed of sound is 0 (physics.gravity = 0 and physics.c0 = 0); set physics.c0")
+    width = g.column_width if g.kind == "dam_break" else g.length
+    estimate = width * fluid_layers / p.dx ** 2 + 4 * (g.length + 2 * g.height) / p.dx
+    if estimate > MAX_PARTICLES:
+        raise CaseError(f"the case would hold about {estimate:.2g} particles, more than {MAX_PARTICLES:.0e}; "
+                        f"increase particles.dx or shrink the geometry")
+    if case.wavemaker.kind == "piston":
+        from .wavemaker import piston_stroke
+
+        wm = case.wavemaker
+        if case.physics.gravity <= 0:
+            raise CaseError("wavemaker.kind = 'piston' needs physics.gravity > 0 (waves need gravity)")
+        try:
+            stroke = wm.stroke if wm.stroke > 0 else piston_stroke(wm.height, wm.period, g.water_depth,
+                                                                    case.physics.gravity)
+        except (OverflowError, ZeroDivisionError):  # cosh(2kd) overflows for very short waves
+            raise CaseError(f"wavemaker.period = {wm.period:g} s is too short for piston theory in "
+                            f"{g.water_depth:g} m of water; use a longer period") from None
+        if not stroke < 0.5 * g.length:  # the paddle would sweep through half the flume
+            raise CaseError(f"the piston stroke ({stroke:.3g} m) is more than half geometry.length; lower "
+                            f"wavemaker.height or wavemaker.stroke, or shorten wavemaker.period")
 
 
 def dumps_toml(data: dict) -> str:
