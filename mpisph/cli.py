@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -54,6 +55,10 @@ def make_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _one_line(message: str) -> str:
+    return " ".join(message.split("\n"))
+
+
 def _say(message: str) -> None:
     print(message, flush=True)
 
@@ -62,6 +67,9 @@ def _prepare(args, comm):
     """Everything that can be checked before computing. Raises CaseError."""
     from .config import load_case, parse_override
 
+    from .output import choose_driver
+
+    choose_driver(comm.Get_size())  # a bad MPISPH_HDF5_DRIVER is an input error, found up front
     overrides = [parse_override(s) for s in args.set]
     if args.t_end is not None:
         overrides.append(("run", "t_end", args.t_end))
@@ -74,6 +82,7 @@ def _prepare(args, comm):
         if not has_checkpoint(run_dir):
             raise CaseError(f"--restart {run_dir}: no complete checkpoint there; start the run afresh")
         case = load_case(run_dir / "case.toml", overrides=overrides)
+        _check_restart_changes(load_case(run_dir / "case.toml"), case, run_dir)
         return case, run_dir
     path = Path(args.case) if args.case else _run_folder() / DEFAULT_CASE
     case = load_case(path, overrides=overrides)
@@ -83,9 +92,26 @@ def _prepare(args, comm):
     return case, run_dir
 
 
+def _check_restart_changes(stored, case, run_dir: Path) -> None:
+    """A restart continues the same physics: only [run] keys (t_end, intervals) may change."""
+    before, after = stored.as_dict(), case.as_dict()
+    changed = [f"{sec}.{key}" for sec in after if sec != "run" for key in after[sec]
+               if after[sec][key] != before[sec][key]]
+    if changed:
+        raise CaseError(f"--restart {run_dir}: only run.* keys may change on a restart, not "
+                        f"{', '.join(changed)}; start a new run with --out for other settings")
+
+
 def _check_run_dir(run_dir: Path, case, overwrite: bool) -> None:
     if run_dir.exists() and not run_dir.is_dir():
         raise CaseError(f"--out {run_dir} is a file, not a directory; choose another --out")
+    # the nearest existing ancestor must be a writable directory, or mkdir fails after the checks
+    ancestor = run_dir.absolute()
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir() or not os.access(ancestor, os.W_OK | os.X_OK):
+        raise CaseError(f"cannot create or write {run_dir}: {ancestor} is not a writable directory; "
+                        f"choose another --out")
     existing = run_dir / "case.toml"
     if existing.is_file() and not overwrite and existing.read_text() != case.to_toml():
         raise CaseError(f"{run_dir} holds a different run; choose another --out, or add --overwrite")
@@ -118,6 +144,10 @@ def main(argv=None) -> int:
         sim = Simulation(case, comm, run_dir, log=log,
                          restart_from=run_dir if args.restart else None)
     except CaseError as exc:
+        if args.debug:
+            import traceback
+
+            traceback.print_exc()
         failure = str(exc)
     except Exception as exc:  # noqa: BLE001 - every rank must agree before anyone writes
         if args.debug:
@@ -129,18 +159,22 @@ def main(argv=None) -> int:
     first = next((f for f in failures if f), None)
     if first is not None:
         if rank == 0:
-            sys.stderr.write(f"mpisph: error: {first}\n")
+            sys.stderr.write(f"mpisph: error: {_one_line(first)}\n")
         return EXIT_INPUT
 
     # phase 2: rank 0 creates the run directory, then everyone writes into it
     from .output import RunOutput
 
-    if rank == 0:
-        run_dir.mkdir(parents=True, exist_ok=True)
-        if not args.restart:
-            for stale in ("gauges.csv", "profile.csv", "summary.json"):
-                (run_dir / stale).unlink(missing_ok=True)
+    try:
+        if rank == 0:
+            run_dir.mkdir(parents=True, exist_ok=True)
+            if not args.restart:
+                for stale in ("gauges.csv", "profile.csv", "summary.json"):
+                    (run_dir / stale).unlink(missing_ok=True)
+            # on a restart too: the resolved case then holds the new run.t_end
             (run_dir / "case.toml").write_text(case.to_toml())
+    except OSError as exc:  # the other ranks wait in the barrier: end them all
+        sim.decomp.abort(f"cannot write the run directory {run_dir}: {exc}; choose another --out")
     comm.Barrier()
     n = int(sim.initial_counts.sum())
     log(f"mpisph: {n} particles (fluid {sim.initial_counts[0]}, wall {sim.initial_counts[1]}, paddle "
@@ -187,4 +221,10 @@ def entry() -> None:
         code = main()
     except KeyboardInterrupt:
         code = 130
+        mpi = sys.modules.get("mpi4py.MPI")
+        if mpi is not None and mpi.Is_initialized() and not mpi.Is_finalized() \
+                and mpi.COMM_WORLD.Get_size() > 1:
+            sys.stderr.write("mpisph: interrupted before the run started\n")
+            sys.stderr.flush()
+            mpi.COMM_WORLD.Abort(code)
     sys.exit(code)
