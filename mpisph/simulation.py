@@ -139,6 +139,7 @@ class Simulation:
         mine = self.decomp.owner_of(particles["x"]) == self.rank
         self.fields = {k: np.ascontiguousarray(v[mine]) for k, v in particles.items()}
         self.output = None
+        self._last_good = None
         if restart_from is not None:
             self._restore(restart_from)
         self._fault = self._parse_fault()
@@ -212,26 +213,35 @@ class Simulation:
         return state_is_bad(f["x"].size, f["x"], f["z"], f["u"], f["w"], f["rho"], self.rho0 * (1 - band),
                             self.rho0 * (1 + band))
 
-    # -- one step --------------------------------------------------------------------------------
-    def step(self):
-        f = self.fields
-        n = f["x"].size
-        r0 = self.rates(f)
-        dt_f, dt_cv = time_step(n, f["kind"], r0["ax"], r0["az"], r0["mu"], f["rho"], self.rho0, self.c0,
-                                self.gamma, self.h)
+    def _check_state(self, signals: bool = True):
+        """Stop every rank together on a bad state anywhere (RunError) or a signal (Interrupted)."""
+        # the state is checked before the pair sums: the kernels are compiled assuming no NaN
+        # (fastmath), so a NaN in them gives nonsense such as a ZeroDivisionError, not a clean stop
         status = self._status()
         code = -(status * 100000 + self.rank + 1) if status else 0.0
-        reduced = self.decomp.min([dt_f, dt_cv, code, -float(self.stop.signum)])
-        if reduced[2] < 0:
-            value = int(-reduced[2])
+        flags = self.decomp.min([code, -float(self.stop.signum)])
+        if flags[0] < 0:
+            value = int(-flags[0])
             cause = {1: "a non-finite value (NaN or infinity) appeared",
                      2: f"a density left rho0 * (1 +- {self.case.physics.density_band})"}[value // 100000]
             raise RunError(f"{cause} on rank {value % 100000 - 1} at step {self.step_count}, "
                            f"t = {self.t:.6f} s; the run is unstable: lower integrator.cfl or raise "
                            f"physics.coefsound")
-        if reduced[3] < 0:
-            raise Interrupted(int(-reduced[3]), f"stopped by signal {int(-reduced[3])} at step "
+        if signals and flags[1] < 0:
+            raise Interrupted(int(-flags[1]), f"stopped by signal {int(-flags[1])} at step "
                               f"{self.step_count}, t = {self.t:.6f} s")
+
+    # -- one step --------------------------------------------------------------------------------
+    def step(self):
+        f = self.fields
+        n = f["x"].size
+        self._check_state()
+        # what a failure later in this step checkpoints: the state that has just passed the checks
+        self._last_good = ({k: v.copy() for k, v in f.items()}, self.checkpoint_state())
+        r0 = self.rates(f)
+        dt_f, dt_cv = time_step(n, f["kind"], r0["ax"], r0["az"], r0["mu"], f["rho"], self.rho0, self.c0,
+                                self.gamma, self.h)
+        reduced = self.decomp.min([dt_f, dt_cv])
         dt = self.case.integrator.cfl * min(reduced[0], reduced[1])
         dt = min(dt, self.case.integrator.dt_max, self.case.run.t_end - self.t + 1e-12)
         if not dt >= self.case.integrator.dt_min:
@@ -386,7 +396,12 @@ class Simulation:
                         case.run.progress_interval:
                     self.progress(wall0, steps0)
                     last_progress = now
-        except (RunError, Interrupted):
+            self._check_state(signals=False)  # the last step's result is checked too
+        except RunError:
+            if output is not None:
+                self._checkpoint(last_good=True)
+            raise
+        except Interrupted:
             if output is not None:
                 self._checkpoint()
             raise
@@ -409,10 +424,12 @@ class Simulation:
                 "next_checkpoint": self.next_checkpoint,
                 "initial_counts": [int(c) for c in self.initial_counts], "initial_mass": self.initial_mass}
 
-    def _checkpoint(self):
+    def _checkpoint(self, last_good: bool = False):
         t0 = time.perf_counter()
         self.flush_gauges()
-        self.output.checkpoint(self.step_count, self.t, self.fields, self.checkpoint_state())
+        fields, state = self._last_good if last_good and self._last_good else (self.fields,
+                                                                               self.checkpoint_state())
+        self.output.checkpoint(state["step"], state["time"], fields, state)
         self.timers["output"] += time.perf_counter() - t0
 
     def _restore(self, run_dir: Path):
