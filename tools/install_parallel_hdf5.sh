@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# Parallel HDF5 for mpisph on Debian/Ubuntu: Debian's MPICH and MPICH-built HDF5, then mpi4py and
+# h5py compiled from source against them, into the virtualenv VENV (created if missing).
+#
+#     sudo tools/install_parallel_hdf5.sh .venv-phdf5      # about 5 minutes on 2 cores
+#     .venv-phdf5/bin/pip install -e '.[test,vis]'
+#     .venv-phdf5/bin/python -c 'import h5py; print(h5py.get_config().mpi)'   # True
+#
+# Never mix this with the MPICH wheel from PyPI (the 'mpich' extra): two MPI libraries in one
+# process crash at MPI_Init. The venv gets bin/mpiexec pointing at Debian's mpiexec.mpich so that
+# the tests (tests/conftest.py) launch ranks with the MPI that mpi4py was built against.
+set -euo pipefail
+VENV=${1:?usage: $0 VENV_DIR}
+PYTHON=${PYTHON:-python3}
+
+need=()
+for pkg in libhdf5-mpich-dev mpich pkg-config python3-dev python3-venv build-essential; do
+    dpkg -s "$pkg" >/dev/null 2>&1 || need+=("$pkg")
+done
+if ((${#need[@]})); then
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO=sudo
+    echo "install_parallel_hdf5: apt-get install ${need[*]}"
+    $SUDO apt-get update -q
+    DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -q --no-install-recommends "${need[@]}"
+fi
+
+MPICC=$(command -v mpicc.mpich)
+MPIEXEC=$(command -v mpiexec.mpich)
+# Debian installs the MPICH build of HDF5 beside the serial one, under its own pkg-config name
+HDF5_PC=hdf5-mpich
+pkg-config --exists "$HDF5_PC" || { echo "install_parallel_hdf5: pkg-config finds no $HDF5_PC" >&2; exit 1; }
+
+[ -x "$VENV/bin/python" ] || "$PYTHON" -m venv "$VENV"
+PIP=("$VENV/bin/python" -m pip install --disable-pip-version-check -q)
+"${PIP[@]}" --upgrade pip
+# h5py is built without build isolation so that it compiles against the mpi4py installed here,
+# which therefore has to come first; its build tools are installed by hand for the same reason
+"${PIP[@]}" --upgrade setuptools wheel "Cython>=3" numpy pkgconfig
+MPICC="$MPICC" "${PIP[@]}" --no-binary=mpi4py --no-cache-dir mpi4py
+HDF5_MPI=ON CC="$MPICC" HDF5_PKGCONFIG_NAME="$HDF5_PC" \
+    "${PIP[@]}" --no-binary=h5py --no-build-isolation --no-cache-dir h5py
+ln -sf "$MPIEXEC" "$VENV/bin/mpiexec"
+
+"$VENV/bin/python" - <<'PY'
+import h5py
+import mpi4py
+from mpi4py import MPI
+
+assert h5py.get_config().mpi, "h5py was built without MPI"
+print(f"install_parallel_hdf5: h5py {h5py.__version__} on HDF5 {h5py.version.hdf5_version} with MPI "
+      f"({MPI.Get_library_version().splitlines()[0]}), mpi4py {mpi4py.__version__}")
+PY
