@@ -122,30 +122,53 @@ def _moments(t, eta, period: float, periods: int):
     return std, skew, float(t0), float(t[-1]), n
 
 
-def gauge_statistics(run_dir: Path, period: float, periods: int = PERIODS) -> list[dict]:
-    """Per surface-elevation gauge of a run: std and skewness over the last whole wave periods.
-
-    mpisph.analysis does not exist yet; when it lands, this should call it instead.
-    """
+def last_periods_statistics(run_dir: Path, period: float, periods: int = PERIODS) -> list[dict]:
+    """Per surface-elevation gauge of a run: std and skewness over the last whole wave periods."""
     import numpy as np
 
     path = run_dir / "gauges.csv"
     if not path.is_file():
         raise CaseError(f"{run_dir} has no gauges.csv; the run did not start")
     with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    header, body = rows[0], rows[1:]
+        rows = [r for r in csv.reader(fh) if r]
+    header, body = rows[0], [r for r in rows[1:] if len(r) == len(rows[0])]
     if len(body) < 3:
         raise CaseError(f"{path} holds fewer than three samples; run longer")
-    data = np.array([[float(v) for v in r] for r in body])
+    data = np.array(body, dtype=np.float64)
     t = data[:, 0]
     out = []
-    for c, name in enumerate(header):
-        if not name.startswith("eta "):
-            continue
-        gauge = name[len("eta "):].rsplit(" [", 1)[0]
-        std, skew, t0, t1, n = _moments(t, data[:, c], period, periods)
-        out.append({"gauge": gauge, "std": std, "skewness": skew, "t_start": t0, "t_end": t1, "periods": n})
+    for c, column in enumerate(header):
+        if column.startswith("eta "):
+            std, skew, t0, t1, n = _moments(t, data[:, c], period, periods)
+            out.append({"gauge": column[len("eta "):].rsplit(" [", 1)[0], "std": std, "skewness": skew,
+                        "t_start": t0, "t_end": t1, "periods": n, "steady": "unknown",
+                        "method": "last whole periods" if n else "whole record"})
+    return out
+
+
+def gauge_statistics(run_dir: Path, period: float, periods: int = PERIODS) -> list[dict]:
+    """std and skewness per elevation gauge: mpisph.analysis's steady window where it finds one.
+
+    A gauge where the analysis finds no whole period of a steady train (the shoreward gauges of a
+    20 s run, every gauge of a --tiny run) keeps the last whole periods of its record instead,
+    reported as not steady, so that every section still gets a number to compare.
+    """
+    own = last_periods_statistics(run_dir, period, periods)
+    try:
+        from mpisph import analysis
+    except ImportError:  # a checkout from before the analysis module
+        return own
+    theirs = {a["name"]: a for a in analysis.gauge_statistics(run_dir)}
+    out = []
+    for s in own:
+        a = theirs.get(s["gauge"])
+        if a is not None and a["periods"] > 0:
+            s = {"gauge": s["gauge"], "std": a["std"], "skewness": a["skewness"], "t_start": a["window"][0],
+                 "t_end": a["window"][1], "periods": a["periods"], "steady": "yes" if a["steady"] else "no",
+                 "method": "mpisph.analysis"}
+        elif a is not None:
+            s = {**s, "steady": "no"}
+        out.append(s)
     return out
 
 
