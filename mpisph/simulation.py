@@ -23,6 +23,7 @@ from .wavemaker import make_wavemaker
 
 RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")
 FAULT_ENV = "MPISPH_TEST_FAULT"  # test-only fault injection: "kind:rank:step"
+FAULT_KINDS = ("exception", "nan", "density", "escape", "sigterm", "sigkill", "hang")
 
 
 @nb.njit(cache=True)
@@ -151,6 +152,8 @@ class Simulation:
         if not spec:
             return None
         kind, rank, step = spec.split(":")
+        if kind not in FAULT_KINDS:  # a typo would silently test nothing
+            raise ValueError(f"{FAULT_ENV} kind {kind!r} is not one of {', '.join(FAULT_KINDS)}")
         return kind, int(rank), int(step)
 
     def _inject_fault(self):
@@ -170,6 +173,12 @@ class Simulation:
             os.kill(os.getpid(), signal.SIGKILL)
         elif kind == "hang":
             time.sleep(3600)
+        elif kind == "density":  # one density just outside physics.density_band
+            if self.fields["rho"].size:
+                self.fields["rho"][0] = self.rho0 * (1.0 + 1.5 * self.case.physics.density_band)
+        elif kind == "escape":  # this rank's fluid thrown past the end wall, out of the domain
+            fluid = self.fields["kind"] == FLUID
+            self.fields["x"][fluid] = self.domain.x_max + 1.0
 
     def _local(self, f):
         """Owned particles then ghosts, as the pair sums want them."""
@@ -243,11 +252,12 @@ class Simulation:
                                 self.gamma, self.h)
         reduced = self.decomp.min([dt_f, dt_cv])
         dt = self.case.integrator.cfl * min(reduced[0], reduced[1])
-        dt = min(dt, self.case.integrator.dt_max, self.case.run.t_end - self.t + 1e-12)
+        # the floor applies to the stable step, not to a last step shortened to land on t_end
         if not dt >= self.case.integrator.dt_min:
             raise RunError(f"the time step collapsed to {dt:.3e} s (below integrator.dt_min = "
                            f"{self.case.integrator.dt_min:g} s) at step {self.step_count}, t = {self.t:.6f} s;"
                            f" particles are colliding: check the geometry or lower integrator.cfl")
+        dt = min(dt, self.case.integrator.dt_max, self.case.run.t_end - self.t + 1e-12)
         t1 = time.perf_counter()
         half = {k: np.empty(n) for k in ("x", "z", "u", "w", "rho")}
         _predict(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], r0["drho"], r0["ax"], r0["az"],
