@@ -78,19 +78,22 @@ class Decomposition:
     def balanced_edges(self, work: np.ndarray) -> np.ndarray:
         """Cut at column boundaries so each strip holds about 1/size of the work and is at least
         one kernel support (rounded up to whole columns) wide."""
-        min_cols = int(np.ceil(self.support / self.cell_size))
-        ncols = work.size
-        if self.size * min_cols > ncols:
-            raise CaseError(f"{self.size} ranks need strips narrower than the kernel support "
-                            f"({self.support:.4g} m); use at most {max(1, ncols // min_cols)} ranks")
+        min_cols = int(np.ceil(self.support / self.cell_size - 1e-9))
+        occupied = np.flatnonzero(work > 0)
+        first, last = (int(occupied[0]), int(occupied[-1])) if occupied.size else (0, work.size - 1)
+        available = last - first + 1
+        if self.size * min_cols > available:
+            raise CaseError(f"{self.size} ranks would need strips narrower than the kernel support "
+                            f"({self.support:.4g} m) across the particles; use at most "
+                            f"{max(1, available // min_cols)} ranks")
         cumulative = np.concatenate([[0.0], np.cumsum(work)])
         cuts = []
-        previous = 0
+        previous = first
         for r in range(1, self.size):
             target = cumulative[-1] * r / self.size
             cut = int(np.searchsorted(cumulative, target))
             cut = max(cut, previous + min_cols)
-            cut = min(cut, ncols - (self.size - r) * min_cols)
+            cut = min(cut, last + 1 - (self.size - r) * min_cols)
             cuts.append(cut)
             previous = cut
         edges = [-np.inf] + [self.x_origin + c * self.cell_size for c in cuts] + [np.inf]
@@ -106,7 +109,7 @@ class Decomposition:
     def set_edges(self, edges: np.ndarray) -> None:
         self.edges = np.asarray(edges, dtype=np.float64)
         widths = np.diff(self.edges[1:-1])
-        if widths.size and widths.min() < self.support:
+        if widths.size and widths.min() < self.support * (1.0 - 1e-9):
             raise RunError(f"a strip became narrower than the kernel support ({widths.min():.4g} m)")
 
     def rebalance(self, fields: dict, threshold: float, force: bool = False) -> dict:

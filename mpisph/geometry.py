@@ -141,7 +141,8 @@ def build(case, stroke: float = 0.0):
         "u": np.zeros(n),
         "w": np.zeros(n),
         "rho": rho,
-        "mass": np.full(n, rho0 * dx * dx),
+        # two boundary layers dx/2 apart: each boundary particle stands for dx * dx/2 of wall
+        "mass": np.where(kind == FLUID, rho0 * dx * dx, 0.5 * rho0 * dx * dx),
         "kind": kind.astype(np.int8),
         "gid": np.arange(n, dtype=np.int64),
         "x_rest": x.astype(np.float64).copy(),

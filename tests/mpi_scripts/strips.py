@@ -1,0 +1,62 @@
+"""Run under mpiexec: ghost sets against brute force, and migration keeping every particle once.
+
+Exits 0 when every check holds on every rank, 1 otherwise (the message says which).
+"""
+
+import sys
+
+import numpy as np
+from mpi4py import MPI
+
+from mpisph.decomposition import Decomposition
+
+comm = MPI.COMM_WORLD
+rank, size = comm.Get_rank(), comm.Get_size()
+support = 0.06
+failures = []
+for trial in range(20):
+    rng = np.random.default_rng(trial)  # the same global set on every rank
+    n = int(rng.integers(50, 3000))
+    x_all = rng.uniform(0.0, 2.0, n)
+    z_all = rng.uniform(0.0, 0.5, n)
+    d = Decomposition(comm, support, 0.0, support, int(2.0 / support) + 1)
+    # random strip edges at least one support apart
+    while True:
+        inner = np.sort(rng.uniform(0.1, 1.9, size - 1))
+        if size == 1 or np.diff(np.concatenate([[0.0], inner, [2.0]])).min() > support:
+            break
+    d.set_edges(np.concatenate([[-np.inf], inner, [np.inf]]))
+    owner = d.owner_of(x_all)
+    mine = owner == rank
+    fields = {"x": x_all[mine], "z": z_all[mine], "u": np.zeros(mine.sum()), "w": np.zeros(mine.sum()),
+              "rho": np.full(mine.sum(), 1000.0), "mass": np.ones(mine.sum()),
+              "kind": np.zeros(mine.sum(), np.int8), "gid": np.flatnonzero(mine).astype(np.int64)}
+    ghosts = d.exchange_ghosts(fields)
+    # brute force: every particle of another rank within the support (in x) of this strip
+    lo, hi = d.lo, d.hi
+    near = ~mine & (x_all >= lo - support) & (x_all < hi + support)
+    expected = set(np.flatnonzero(near).tolist())
+    got = ghosts["gid"].tolist()
+    if set(got) != expected or len(got) != len(set(got)):
+        failures.append(f"trial {trial}: rank {rank} ghosts {len(got)} expected {len(expected)}")
+    # every owned particle's neighbours (2D distance < support) are present locally
+    have = set(fields["gid"].tolist()) | set(got)
+    for i in np.flatnonzero(mine)[:50]:
+        close = np.flatnonzero(np.hypot(x_all - x_all[i], z_all - z_all[i]) < support)
+        if not set(close.tolist()) <= have:
+            failures.append(f"trial {trial}: rank {rank} misses a neighbour of {i}")
+            break
+    # move everything, some particles across several strips, then migrate
+    fields["x"] = np.clip(fields["x"] + rng.normal(0.0, 0.5, fields["x"].size), 0.0, 2.0)
+    moved = d.migrate(fields)
+    if not np.all(d.owner_of(moved["x"]) == rank):
+        failures.append(f"trial {trial}: rank {rank} holds particles of another strip")
+    all_gids = np.concatenate(comm.allgather(moved["gid"]))
+    if all_gids.size != n or np.unique(all_gids).size != n:
+        failures.append(f"trial {trial}: after migration {all_gids.size} particles, {np.unique(all_gids).size} "
+                        f"distinct, expected {n}")
+
+failures = [f for batch in comm.allgather(failures) for f in batch]
+if rank == 0:
+    print("\n".join(failures) if failures else f"strips: all checks passed on {size} ranks")
+sys.exit(1 if failures else 0)

@@ -1,0 +1,63 @@
+"""MPI strips: halos, migration and bitwise rank-count independence, each in its own mpiexec."""
+
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import MPIEXEC, ROOT
+from mpisph.output import load_checkpoint
+
+pytestmark = pytest.mark.mpi
+
+
+def _final_state(run_dir):
+    state, fields = load_checkpoint(run_dir)
+    order = np.argsort(fields["gid"])
+    return state, {k: v[order] for k, v in fields.items()}
+
+
+@pytest.mark.timeout(200)
+@pytest.mark.parametrize("ranks", [2, 3])
+def test_ghosts_and_migration_against_brute_force(ranks):
+    import subprocess
+
+    script = ROOT / "tests" / "mpi_scripts" / "strips.py"
+    proc = subprocess.run([MPIEXEC, "-n", str(ranks), sys.executable, str(script)], capture_output=True,
+                          text=True, timeout=180)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "all checks passed" in proc.stdout
+
+
+@pytest.mark.timeout(400)
+def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run):
+    """Sorted by global id, every field after ~650 steps (with 13 rebalances on the way) is
+    bitwise the same: the pair sums are independent of the decomposition by construction."""
+    common = ["run/dam_break.toml", "--t-end", "0.05", "--set", "particles.dx=0.01", "--set",
+              "decomposition.rebalance_interval=50", "--set", "decomposition.imbalance_threshold=0.0",
+              "--quiet"]
+    states = {}
+    for ranks in (1, 2, 3):
+        out = tmp_path / f"r{ranks}"
+        proc = mpisph_run(common + ["--out", out], ranks=ranks, timeout=120)
+        assert proc.returncode == 0, proc.stderr
+        states[ranks] = _final_state(out)
+    step1, ref = states[1]
+    assert step1["step"] > 300
+    for ranks in (2, 3):
+        step, fields = states[ranks]
+        assert step["step"] == step1["step"]
+        for name in ("x", "z", "u", "w", "rho", "gid", "kind"):
+            assert np.array_equal(fields[name], ref[name]), f"{name} differs on {ranks} ranks"
+
+
+@pytest.mark.timeout(120)
+def test_too_many_ranks_is_refused_before_compute(tmp_path, mpisph_run):
+    # particles spanning about three kernel supports cannot be cut into five strips
+    proc = mpisph_run(["run/still_water.toml", "--set", "geometry.length=0.1", "--set",
+                       "geometry.water_depth=0.1", "--set", "geometry.height=0.2", "--out", tmp_path / "o"],
+                      ranks=5, timeout=100)
+    assert proc.returncode == 2
+    assert "ranks" in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "o").exists()

@@ -1,0 +1,180 @@
+"""The SPH core against hand-worked values, hydrostatics and the Martin & Moyce dam break."""
+
+import math
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from mpisph.config import load_case, parse_override
+from mpisph.kernels import KERNELS
+from mpisph.simulation import Simulation
+from mpisph.sph import FLUID, WALL, compute_rates, equation_of_state, time_step
+
+
+def _case(path, *sets):
+    return load_case(path, overrides=[parse_override(s) for s in sets])
+
+
+def test_equation_of_state_by_hand():
+    # B = c0^2 rho0 / gamma = 400 * 1000 / 7; P = B (1.01^7 - 1); c = c0 * 1.01^3
+    rho = np.array([1010.0, 1000.0, 990.0])
+    p, c = np.empty(3), np.empty(3)
+    equation_of_state(rho, 1000.0, 400.0 * 1000.0 / 7.0, 7.0, 20.0, p, c)
+    assert p[0] == pytest.approx(57142.857142857 * 0.0721353521, rel=1e-9)
+    assert p[1] == 0.0
+    assert p[2] == pytest.approx(57142.857142857 * (0.99 ** 7 - 1.0), rel=1e-9)
+    assert c[0] == pytest.approx(20.0 * 1.030301, rel=1e-12)
+
+
+def _pair_rates(xb, ub, rho_a=1000.0, rho_b=1000.0, alpha=0.1, kind_b=FLUID, factor=1.0):
+    """compute_rates on two particles: a at the origin at rest, b at xb moving with ub."""
+    h, c0, rho0, gamma = 0.02, 20.0, 1000.0, 7.0
+    x = np.array([0.0, xb[0]])
+    z = np.array([0.0, xb[1]])
+    u = np.array([0.0, ub[0]])
+    w = np.array([0.0, ub[1]])
+    rho = np.array([rho_a, rho_b])
+    mass = np.array([0.4, 0.4])
+    kind = np.array([FLUID, kind_b], np.int8)
+    gid = np.array([0, 1], np.int64)
+    out = [np.empty(2) for _ in range(6)]
+    b_coef = c0 * c0 * rho0 / gamma
+    compute_rates(2, x, z, u, w, rho, mass, kind, gid, -1.0, -1.0, 2 * h, 0, int(2.0 / (2 * h)) + 2,
+                  int(2.0 / (2 * h)) + 2, 0, h, 2.0, rho0, b_coef, gamma, c0, 9.81, alpha, factor, 0.0, 0.0,
+                  *out)
+    return out, (h, c0, rho0, gamma, b_coef, mass[1])
+
+
+def _cubic_dwdr(r, h):
+    q = r / h
+    a = 10.0 / (7.0 * math.pi * h * h)
+    return a / h * ((-3.0 * q + 2.25 * q * q) if q < 1 else -0.75 * (2.0 - q) ** 2)
+
+
+def test_pair_terms_by_hand():
+    # b approaches a along x: continuity, pressure and Monaghan's viscosity written out by hand
+    (drho, ax, az, _, _, mu), (h, c0, rho0, gamma, b_coef, mb) = _pair_rates((0.015, 0.0), (-0.3, 0.0),
+                                                                             rho_a=1002.0, rho_b=1004.0)
+    r = 0.015
+    rx = -r  # r_ab = r_a - r_b
+    dwdr = _cubic_dwdr(r, h)
+    grad = rx / r * dwdr  # x component of grad_a W_ab
+    vx = 0.0 - (-0.3)  # v_ab
+    assert drho[0] == pytest.approx(mb * vx * grad, rel=1e-12)
+    pa = b_coef * ((1002.0 / rho0) ** gamma - 1)
+    pb = b_coef * ((1004.0 / rho0) ** gamma - 1)
+    ca, cb = c0 * (1002.0 / rho0) ** 3, c0 * (1004.0 / rho0) ** 3
+    mu_ab = h * vx * rx / (r * r + 0.01 * h * h)
+    assert vx * rx < 0  # approaching, so the viscosity acts
+    visc = -0.1 * 0.5 * (ca + cb) * mu_ab / (0.5 * (1002.0 + 1004.0))
+    expected_ax = -mb * (pa / 1002.0 ** 2 + pb / 1004.0 ** 2 + visc) * grad
+    assert ax[0] == pytest.approx(expected_ax, rel=1e-12)
+    assert az[0] == pytest.approx(-9.81, rel=1e-12)
+    assert mu[0] == pytest.approx(abs(mu_ab), rel=1e-12)
+    # momentum is exchanged in equal and opposite amounts (equal masses here)
+    assert ax[1] == pytest.approx(-ax[0], rel=1e-12)
+
+
+def test_viscosity_off_when_separating_and_scaled_at_boundaries():
+    (_, ax_sep, _, _, _, _), _ = _pair_rates((0.015, 0.0), (0.3, 0.0))
+    (_, ax_novisc, _, _, _, _), _ = _pair_rates((0.015, 0.0), (0.3, 0.0), alpha=0.0)
+    assert ax_sep[0] == ax_novisc[0]
+    # fluid-boundary viscosity scaled to zero equals the inviscid value
+    (_, ax_b0, _, _, _, _), _ = _pair_rates((0.015, 0.0), (-0.3, 0.0), kind_b=WALL, factor=0.0)
+    (_, ax_b_inv, _, _, _, _), _ = _pair_rates((0.015, 0.0), (-0.3, 0.0), kind_b=WALL, alpha=0.0)
+    assert ax_b0[0] == ax_b_inv[0]
+
+
+def test_time_step_formula_by_hand():
+    # dt_f = min sqrt(h / |f|) over fluid; dt_cv = min h / (c + mu)
+    h, c0 = 0.02, 20.0
+    kind = np.array([FLUID, FLUID, WALL], np.int8)
+    ax = np.array([3.0, 0.0, 100.0])
+    az = np.array([4.0, -9.81, 100.0])
+    mu = np.array([0.5, 2.0, 0.0])
+    rho = np.array([1000.0, 1000.0, 1000.0])
+    dt_f, dt_cv = time_step(3, kind, ax, az, mu, rho, 1000.0, c0, 7.0, h)
+    assert dt_f == pytest.approx(math.sqrt(h / 9.81), rel=1e-12)  # |f| = 5 and 9.81; wall ignored
+    assert dt_cv == pytest.approx(h / (c0 + 2.0), rel=1e-12)
+
+
+def test_delta_sph_smooths_a_density_bump():
+    """A denser particle among lighter ones: diffusion lowers it and raises its neighbours
+    (reference README section 3: a denser neighbour raises rho_a)."""
+    case = _case("run/still_water.toml", "physics.delta=0.1", "physics.gravity=0.0", "physics.c0=20.0")
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    f = sim.fields
+    f["rho"][:] = 1000.0
+    centre = np.argmin(np.hypot(f["x"] - 0.5, f["z"] - 0.2) + (f["kind"] != FLUID) * 9)
+    f["rho"][centre] = 1010.0
+    with_delta = sim.rates(f)["drho"]
+    sim_plain = Simulation(_case("run/still_water.toml", "physics.delta=0.0", "physics.gravity=0.0", "physics.c0=20.0"),
+                           MPI.COMM_WORLD, None, log=lambda m: None)
+    sim_plain.fields["rho"][:] = f["rho"]
+    plain = sim_plain.rates(sim_plain.fields)["drho"]
+    diffusion = with_delta - plain
+    assert diffusion[centre] < 0
+    near = (np.hypot(f["x"] - f["x"][centre], f["z"] - f["z"][centre]) < 2 * case.h) & (f["kind"] == FLUID)
+    near[centre] = False
+    assert np.all(diffusion[near] > 0)
+    # the pair terms are antisymmetric in V_a drho_a: diffusion moves mass, it makes none
+    volume = f["mass"] / f["rho"]
+    fluid = f["kind"] == FLUID
+    assert abs((volume * diffusion)[fluid].sum()) < 1e-12 * abs(volume[centre] * diffusion[centre])
+
+
+@pytest.mark.slow
+def test_still_water_stays_hydrostatic_and_still():
+    """After 1 s: pressure within 5% of rho g (d - z) at least 3h from walls and surface (the
+    acoustic start-up transient of weakly compressible SPH is a few % and decays), and the
+    largest fluid speed in that region below 2% of sqrt(g d)."""
+    case = _case("run/still_water.toml")
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    sim.run()
+    f = sim.fields
+    h, d, length = case.h, case.geometry.water_depth, case.geometry.length
+    inner = (f["kind"] == FLUID) & (f["x"] > 3 * h) & (f["x"] < length - 3 * h) & (f["z"] > 3 * h) & \
+        (f["z"] < d - 3 * h)
+    assert inner.sum() > 200
+    p, c = np.empty(f["rho"].size), np.empty(f["rho"].size)
+    equation_of_state(f["rho"], case.physics.rho0, sim.b_coef, case.physics.gamma, sim.c0, p, c)
+    hydrostatic = case.physics.rho0 * case.physics.gravity * (d - f["z"])
+    error = np.abs(p[inner] - hydrostatic[inner]) / hydrostatic[inner]
+    assert error.max() < 0.05
+    speed = np.hypot(f["u"], f["w"])
+    assert speed[inner].max() < 0.02 * math.sqrt(case.physics.gravity * d)
+    assert sim.removed == 0
+
+
+MARTIN_MOYCE = np.array([  # n^2 = 2, a = 2.25 in: (t sqrt(2g/a), front / a), their Fig. 3
+    [0.832, 1.217], [1.219, 1.474], [1.997, 2.292], [2.547, 2.995]])
+
+
+@pytest.mark.slow
+def test_dam_break_front_against_martin_moyce():
+    """Surge front within 10% of Martin & Moyce (1952) up to t sqrt(2g/a) = 3 at a/dx = 20;
+    mass and particle counts conserved exactly."""
+    case = _case("run/dam_break.toml", "particles.dx=0.0073")
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    a = case.geometry.column_width
+    scale = math.sqrt(2 * case.physics.gravity / a)
+    mass0 = sim.fields["mass"].sum()
+    times, fronts = [], []
+    while sim.t * scale < 3.0:
+        sim.step()
+        fluid = sim.fields["kind"] == FLUID
+        times.append(sim.t * scale)
+        fronts.append(sim.fields["x"][fluid].max() / a)
+    front = np.interp(MARTIN_MOYCE[:, 0], times, fronts)
+    error = (front - MARTIN_MOYCE[:, 1]) / MARTIN_MOYCE[:, 1]
+    assert np.all(np.abs(error) < 0.10), error
+    assert sim.fields["mass"].sum() == mass0
+    assert sim.fields["x"].size == sim.initial_counts.sum()
+    assert np.array_equal(np.sort(sim.fields["gid"]), np.arange(sim.initial_counts.sum()))
+
+
+def test_kernel_support_matches_the_cell_size():
+    for kernel in KERNELS.values():
+        q = np.array([kernel.support - 1e-9, kernel.support, kernel.support + 0.5])
+        assert kernel.w(q)[0] >= 0 and kernel.w(q)[1] == 0 and kernel.w(q)[2] == 0
