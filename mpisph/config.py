@@ -348,6 +348,14 @@ def check_consistency(case: Case) -> None:
         raise CaseError("integrator.dt_min must be below integrator.dt_max")
     if not case.c0 > 0:
         raise CaseError("the speed of sound is 0 (physics.gravity = 0 and physics.c0 = 0); set physics.c0")
+    # the still water at rest starts denser at the bottom (Tait, hydrostatic); a band narrower than
+    # that would stop the run at step 0 with a message about instability
+    deepest = fluid_layers - min([0.0] + list(g.bottom_z) if g.kind == "flume" else [0.0])
+    ph = case.physics
+    start = (1.0 + ph.gamma * ph.gravity * deepest / case.c0 ** 2) ** (1.0 / ph.gamma) - 1.0
+    if start >= ph.density_band:
+        raise CaseError(f"physics.density_band = {ph.density_band:g} is narrower than the hydrostatic density "
+                        f"range of the water at rest ({start:.3g}); widen the band or raise physics.coefsound")
     width = g.column_width if g.kind == "dam_break" else g.length
     estimate = width * fluid_layers / p.dx ** 2 + 4 * (g.length + 2 * g.height) / p.dx
     if estimate > MAX_PARTICLES:
