@@ -23,7 +23,8 @@ from .wavemaker import make_wavemaker
 
 RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")
 FAULT_ENV = "MPISPH_TEST_FAULT"  # test-only fault injection: "kind:rank:step"
-FAULT_KINDS = ("exception", "nan", "density", "escape", "sigterm", "sigkill", "hang")
+FAULT_KINDS = ("exception", "nan", "density", "escape", "sigterm", "sigkill", "hang",
+               "sigkill_in_write")  # the last one is injected by output.py, halfway through a write
 
 
 @nb.njit(cache=True)
