@@ -54,9 +54,9 @@ def plan(args):
     from mpisph.config import load_case, parse_override
 
     case_path = Path(args.case)
-    base = list(args.set)
-    if args.tiny:
-        base += [f"particles.dx={TINY['dx']}", f"run.t_end={TINY['t_end']}"]
+    # the user's --set come after --tiny's, so they win; h and the kernel are the sweep's own
+    base = [f"particles.dx={TINY['dx']}", f"run.t_end={TINY['t_end']}"] if args.tiny else []
+    base += args.set
     case = load_case(case_path, overrides=[parse_override(s) for s in base])  # CaseError names the problem
     if case.wavemaker.kind == "none":
         raise CaseError(f"{case_path} has no wavemaker; the sweep needs a wave case such as "
@@ -113,7 +113,9 @@ def _moments(t, eta, period: float, periods: int):
 
     n = min(periods, int(math.floor((t[-1] - t[0]) / period + 1e-9)))
     t0 = t[-1] - n * period if n > 0 else t[0]
-    e = eta[(t >= t0 - 1e-9) & np.isfinite(eta)]
+    # with whole periods, leave out the sample at the window's start: it repeats the phase of the last
+    keep = (t > t0 + 1e-9) if n > 0 else np.ones(t.size, bool)
+    e = eta[keep & np.isfinite(eta)]
     if e.size < 3:
         return math.nan, math.nan, float(t0), float(t[-1]), n
     d = e - e.mean()
