@@ -440,7 +440,10 @@ def markdown_table(results: dict, breaking: dict) -> str:
 
 
 def _fmt(v: float, digits: int) -> str:
-    return "n/a" if not math.isfinite(v) else f"{v:.{digits}f}"
+    if not math.isfinite(v):
+        return "n/a"
+    text = f"{v:.{digits}f}"
+    return text.lstrip("-") if float(text) == 0.0 else text  # no "-0.000" for a tiny negative
 
 
 # -- figures -------------------------------------------------------------------------------------
@@ -523,31 +526,33 @@ def plot_height_profile(runs: list[Run], profiles: list, labels: list[str], refe
         colour = colours[k % len(colours)]
         for row in per_period:
             top.plot(x, row, color=colour, lw=0.6, alpha=0.3)
-        top.plot(x, mean, color=colour, lw=1.8, label=f"{label} (mean of steady periods)")
         xb, hb = breaking_point(x, mean)
+        top.plot(x, mean, color=colour, lw=1.8, label=f"{label}: mean of the steady periods")
         if math.isfinite(xb):
+            top.plot([xb], [hb], "v", color=colour, ms=8,
+                     label=f"{label}: largest mean H = {hb:.3f} m at x = {xb:.2f} m")
             top.axvline(xb, color=colour, ls=":", lw=1.0)
-            top.annotate(f"max H = {hb:.3f} m at x = {xb:.2f} m", (xb, hb), xytext=(5, 5 + 12 * k),
-                         textcoords="offset points", fontsize=8, color=colour)
     if reference is not None:
         rx, rh, rlabel = reference
         top.plot(rx, rh, "k--", lw=1.4, label=f"{rlabel} (mean)")
     top.set_ylabel("wave height H (m)")
-    top.set_title("Crest-to-trough height per period (faint) and its mean; dotted: largest mean height\n"
-                  "(the breaking point when the wave shoals and breaks; near the paddle if it only decays)",
-                  fontsize=9)
+    top.set_title("Wave height along the flume: crest to trough per period (faint) and its mean.\n"
+                  "Marked: the largest mean height, the breaking point when the wave shoals and breaks "
+                  "(near the paddle if it only decays)", fontsize=9)
     top.grid(alpha=0.3)
     top.legend(fontsize=8, loc="lower left")
     case = runs[0].case
     xs = np.linspace(0.0, case.geometry.length, 600)
     depth = still_water_depth(case, xs)
     wet = depth > 0
-    bottom.fill_between(xs[wet], -depth[wet], 0.0, color="tab:blue", alpha=0.25)
-    bottom.plot(xs[wet], -depth[wet], color="0.3", lw=1.2)
+    bottom.fill_between(xs[wet], depth[wet], 0.0, color="tab:blue", alpha=0.25)
+    bottom.plot(xs[wet], depth[wet], color="0.3", lw=1.2)
+    bottom.set_ylim(1.05 * depth.max(), -0.12 * depth.max())  # depth grows downwards, like the bed
     for g in runs[0].elevation:
         bottom.axvline(g["x_m"], color="0.6", lw=0.6)
-        bottom.text(g["x_m"], 0.02, g["name"].removeprefix("section "), fontsize=7, ha="center")
-    bottom.set_ylabel("still-water depth (m)\n(bed below still water)")
+        bottom.text(g["x_m"], -0.06 * depth.max(), g["name"].removeprefix("section "), fontsize=7,
+                    ha="center")
+    bottom.set_ylabel("still-water depth (m)")
     bottom.set_xlabel("x from the paddle (m)")
     bottom.set_xlim(0.0, xs[wet][-1] if wet.any() else case.geometry.length)
     fig.tight_layout()

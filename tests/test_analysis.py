@@ -144,7 +144,7 @@ def test_sinusoid_gives_its_height_period_and_sigma(tmp_path):
     assert s["mean"] == pytest.approx(setup, abs=1e-3 * height)
     assert s["std"] == pytest.approx(height / (2 * math.sqrt(2)), rel=1e-3)
     assert abs(s["skewness"]) < 1e-3
-    # crests and troughs are sampled ones: at most SAMPLING_HEIGHT_ERROR (4.9e-4) low
+    # crests and troughs are sampled ones: each at most SAMPLING_HEIGHT_ERROR (4.9e-4) low
     assert s["height"] == pytest.approx(height, rel=1e-3)
     assert s["height"] <= height * (1 + 1e-5)
     # up-crossing times are interpolated where the sinusoid is nearly straight (error ~ (omega dt)^3),
@@ -182,6 +182,27 @@ def test_second_order_stokes_wave_has_its_skewness(tmp_path):
     assert s["std"] == pytest.approx(math.sqrt(0.5 * (a * a + b * b)), rel=1e-3)
     assert s["height"] == pytest.approx(2 * a, rel=1e-3)  # sampled crest and trough, as above
     assert s["period"] == pytest.approx(PERIOD, rel=1e-3)
+
+
+def test_statistics_are_time_means_when_samples_are_uneven():
+    # ten periods sampled at 200 Hz in each crest half and 20 Hz in each trough half: a plain mean
+    # over samples would be pulled up by the crests (by about 0.2 of the amplitude)
+    omega, amplitude = 2 * math.pi / PERIOD, 0.05
+    dense = np.arange(0.0, 20.0, 1 / 200.0)
+    sparse = np.arange(0.0, 20.0, 1 / 20.0)
+    crest = lambda t: np.cos(omega * t) >= 0  # noqa: E731
+    t = np.union1d(dense[crest(dense)], sparse[~crest(sparse)])
+    eta = amplitude * np.cos(omega * t)
+    assert np.mean(eta) > 0.1 * amplitude  # the bias the time weights remove
+    window = analysis.Window(0.0, t[-1] - (t[-1] % PERIOD), 9, True, 0.0)
+    mean, sigma, skew = analysis.moments(t, eta, window)
+    # the trapezoid rule at 20 Hz in the troughs: its error there is (omega dt)^2 / 12 = 2.1e-3 of the
+    # troughs' integral, whose mean is -amplitude / pi: 6.5e-4 of the amplitude in the mean. For
+    # eta^2 that leading error integrates cos 2 theta over each trough half, zero, so sigma is far
+    # closer than the 2e-3 allowed; the mean's error m moves Sk by -3 m / sigma = -2.8e-3
+    assert abs(mean) < 1e-3 * amplitude
+    assert sigma == pytest.approx(amplitude / math.sqrt(2), rel=2e-3)
+    assert abs(skew) < 5e-3
 
 
 def test_noise_at_the_mean_level_does_not_split_waves():
