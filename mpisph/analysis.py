@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import itertools
 import json
 import math
 import re
@@ -185,7 +186,7 @@ def front_arrival_time(case, x) -> np.ndarray:
 
 # -- windows -------------------------------------------------------------------------------------
 def _whole_periods(start: float, end: float, period: float) -> int:
-    return max(0, int(math.floor((end - start) / period + 1e-9)))
+    return max(0, math.floor((end - start) / period + 1e-9))
 
 
 def steady_window(run: Run, x: float, window=None) -> Window:
@@ -268,7 +269,7 @@ def zero_upcrossing_waves(t: np.ndarray, eta: np.ndarray, level: float, band: fl
         if armed and e[i] < 0.0 <= e[i + 1]:
             crossings.append((i + 1, t[i] - e[i] * (t[i + 1] - t[i]) / (e[i + 1] - e[i])))
             armed = False
-    heights = [e[i:j].max() - e[i:j].min() for (i, _), (j, _) in zip(crossings, crossings[1:])]
+    heights = [e[i:j].max() - e[i:j].min() for (i, _), (j, _) in itertools.pairwise(crossings)]
     periods = np.diff([tc for _, tc in crossings])
     return np.array(heights), np.array(periods)
 
@@ -408,23 +409,24 @@ def write_csv_table(results: dict, path: Path) -> None:
 
 def _md_window(s: dict) -> str:
     if s["periods"] == 0:
-        return f"not steady (needs t > {s['settled_at']:.1f} s, record ends {s['window'][1]:.1f} s)"
+        return (f"**not steady**: steady from t = {s['settled_at']:.2f} s + one period, the record ends at "
+                f"{s['window'][1]:.2f} s")
     note = "" if s["steady"] else ", before the train is steady"
     return f"{s['window'][0]:.2f}-{s['window'][1]:.2f} s ({s['periods']} periods{note})"
 
 
 def markdown_table(results: dict, breaking: dict) -> str:
     lines = ["# Gauge statistics", "",
-             "Over whole wave periods once the wave train is steady at each gauge (docs/analysis.md). "
-             "sigma: standard deviation of the elevation; Sk = <eta'^3>/sigma^3; H, T: mean zero "
-             "up-crossing height and period.", ""]
+             ("Over whole wave periods once the wave train is steady at each gauge (docs/analysis.md). "
+              "sigma: standard deviation of the elevation; Sk = <eta'^3>/sigma^3; H, T: mean zero "
+              "up-crossing height and period."), ""]
     for label, stats in results.items():
         lines += [f"## {label}", "",
                   "| gauge | x (m) | depth (m) | window | mean (m) | sigma (m) | Sk | H (m) | T (s) |",
                   "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
         for s in stats:
             if s["periods"] == 0:
-                values = ["not steady"] * 5
+                values = ["n/a"] * 5
             else:
                 values = [_fmt(s["mean"], 4), _fmt(s["std"], 4), _fmt(s["skewness"], 3), _fmt(s["height"], 4),
                           _fmt(s["period"], 3)]
@@ -432,9 +434,9 @@ def markdown_table(results: dict, breaking: dict) -> str:
                          + " | ".join(values) + " |")
         if label in breaking:
             xb, hb = breaking[label]
-            lines += ["", f"Largest mean wave height along the flume: {_fmt(hb, 4)} m at x = {_fmt(xb, 2)} m "
-                          f"(the breaking point if the wave shoals and breaks; near the paddle if it only "
-                          f"decays)."]
+            lines += ["", (f"Largest mean wave height along the flume: {_fmt(hb, 4)} m at x = {_fmt(xb, 2)} "
+                           "m (the breaking point if the wave shoals and breaks; near the paddle if it only "
+                           "decays).")]
         lines.append("")
     return "\n".join(lines)
 
@@ -602,8 +604,8 @@ def _out_dir(args) -> Path:
     return out
 
 
-def analyse(args) -> list[Path]:
-    """Everything the command writes; returns the paths written."""
+def analyse(args) -> tuple[list[Path], dict]:
+    """Everything the command writes; returns the paths written and the statistics by run label."""
     labels = _labels(args)
     runs = [load_run(r) for r in args.runs]
     reference = None
@@ -629,18 +631,23 @@ def analyse(args) -> list[Path]:
         written.append(out / "height_profile.png")
         plot_height_profile([r for r, _ in profiled], profiles, [lb for _, lb in profiled], reference,
                             written[-1])
-    return written
+    return written, results
 
 
 def main(argv=None) -> int:
     args = make_parser().parse_args(argv)
     try:
-        written = analyse(args)
+        written, results = analyse(args)
     except CaseError as exc:
         sys.stderr.write(f"mpisph: error: {exc}\n")
         return EXIT_INPUT
     for path in written:
         print(f"mpisph.analysis: wrote {path}")
+    for label, stats in results.items():
+        late = [s["name"] for s in stats if s["periods"] == 0]
+        if late:
+            print(f"mpisph.analysis: note: {label}: no whole steady period at {', '.join(late)}; run the case "
+                  f"longer or give --window")
     return 0
 
 

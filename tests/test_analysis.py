@@ -190,8 +190,7 @@ def test_statistics_are_time_means_when_samples_are_uneven():
     omega, amplitude = 2 * math.pi / PERIOD, 0.05
     dense = np.arange(0.0, 20.0, 1 / 200.0)
     sparse = np.arange(0.0, 20.0, 1 / 20.0)
-    crest = lambda t: np.cos(omega * t) >= 0  # noqa: E731
-    t = np.union1d(dense[crest(dense)], sparse[~crest(sparse)])
+    t = np.union1d(dense[np.cos(omega * dense) >= 0], sparse[np.cos(omega * sparse) < 0])
     eta = amplitude * np.cos(omega * t)
     assert np.mean(eta) > 0.1 * amplitude  # the bias the time weights remove
     window = analysis.Window(0.0, t[-1] - (t[-1] % PERIOD), 9, True, 0.0)
@@ -339,8 +338,8 @@ def test_height_profile_needs_a_profile(tmp_path):
 
 # -- the command ---------------------------------------------------------------------------------
 def run_analysis(*args):
-    return subprocess.run([sys.executable, "-m", "mpisph.analysis", *map(str, args)], capture_output=True,
-                          text=True, timeout=180, cwd=ROOT)
+    return subprocess.run([sys.executable, "-m", "mpisph.analysis", *map(str, args)], check=False,
+                          capture_output=True, text=True, timeout=180, cwd=ROOT)
 
 
 def test_command_writes_table_and_figures(tmp_path):
