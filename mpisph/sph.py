@@ -120,12 +120,9 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
     for k in range(n):
         spr2[k] = sp[k] / (srho[k] * srho[k])
 
-    drho = np.zeros(n)
-    ax = np.zeros(n)
-    az = np.zeros(n)
+    acc = np.zeros((n, 4))  # drho, ax, az, max mu: interleaved, as each pair writes all four
     xu = np.zeros(n)
     xw = np.zeros(n)
-    mu = np.zeros(n)
 
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h
@@ -163,7 +160,7 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                 az_a = 0.0
                 xu_a = 0.0
                 xw_a = 0.0
-                mu_a = mu[a]
+                mu_a = acc[a, 3]
                 for part in range(2):
                     if part == 0:
                         j0 = a + 1
@@ -172,15 +169,13 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                         j0 = nb0
                         j1 = nb1
                     for b in range(j0, j1):
-                        fluid_b = skind[b] == FLUID
-                        if not (fluid_a or fluid_b):
-                            continue
-                        if ghost_a and sghost[b]:
-                            continue
                         rx = xa - sx[b]
                         rz = za - sz[b]
                         r2 = rx * rx + rz * rz
                         if r2 >= support2:
+                            continue
+                        fluid_b = skind[b] == FLUID
+                        if not (fluid_a or fluid_b) or (ghost_a and sghost[b]):
                             continue
                         npair += 1
                         q = math.sqrt(r2) * inv_h
@@ -190,55 +185,56 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                         vx = ua - su[b]
                         vz = wa - sw[b]
                         vdotr = vx * rx + vz * rz
+                        inv_r2eta = 1.0 / (r2 + eta2)
                         dcont = vdotr * g
                         d_a += mb * dcont
-                        drho[b] += ma * dcont
+                        acc[b, 0] += ma * dcont
                         if delta > 0.0 and fluid_a and fluid_b:
-                            dif = diffusion * ((rhob - rhoa) - hydro * rz) * (-r2 * g) / (r2 + eta2)
+                            dif = diffusion * ((rhob - rhoa) - hydro * rz) * (-r2 * g) * inv_r2eta
                             d_a += dif * mb / rhob
-                            drho[b] -= dif * ma / rhoa
-                        mu_ab = h * vdotr / (r2 + eta2)
+                            acc[b, 0] -= dif * ma / rhoa
+                        mu_ab = h * vdotr * inv_r2eta
                         pair_coef = pra + spr2[b]
                         if vdotr < 0.0:
                             alpha_ab = alpha if (fluid_a and fluid_b) else alpha * boundary_viscosity_factor
-                            pair_coef -= alpha_ab * 0.5 * (ca + sc[b]) * mu_ab / (0.5 * (rhoa + rhob))
+                            pair_coef -= alpha_ab * (ca + sc[b]) * mu_ab / (rhoa + rhob)
                         fx = pair_coef * g * rx
                         fz = pair_coef * g * rz
                         ax_a -= mb * fx
                         az_a -= mb * fz
-                        ax[b] += ma * fx
-                        az[b] += ma * fz
+                        acc[b, 1] += ma * fx
+                        acc[b, 2] += ma * fz
                         amu = abs(mu_ab)
                         if amu > mu_a:
                             mu_a = amu
-                        if amu > mu[b]:
-                            mu[b] = amu
+                        if amu > acc[b, 3]:
+                            acc[b, 3] = amu
                         if xsph > 0.0 and fluid_a and fluid_b:
                             wx = xsph * kernel_w(kid, q) * inv_h2 / (0.5 * (rhoa + rhob))
                             xu_a -= mb * wx * vx
                             xw_a -= mb * wx * vz
                             xu[b] += ma * wx * vx
                             xw[b] += ma * wx * vz
-                drho[a] += d_a
-                ax[a] += ax_a
-                az[a] += az_a
+                acc[a, 0] += d_a
+                acc[a, 1] += ax_a
+                acc[a, 2] += az_a
+                acc[a, 3] = mu_a
                 xu[a] += xu_a
                 xw[a] += xw_a
-                mu[a] = mu_a
 
     for k in range(n):
         i = order[k]
         if i < n_owned:
-            drho_out[i] = drho[k]
+            drho_out[i] = acc[k, 0]
             if skind[k] == FLUID:
-                ax_out[i] = ax[k]
-                az_out[i] = az[k] - gravity
+                ax_out[i] = acc[k, 1]
+                az_out[i] = acc[k, 2] - gravity
             else:
                 ax_out[i] = 0.0
                 az_out[i] = 0.0
             xu_out[i] = xu[k]
             xw_out[i] = xw[k]
-            mu_out[i] = mu[k]
+            mu_out[i] = acc[k, 3]
     return npair
 
 

@@ -1,0 +1,189 @@
+"""Benchmark: a case for a fixed number of steps after a warm-up, on 1 and 2 (or more) ranks.
+
+    python tools/bench.py [CASE.toml] [--steps 200] [--warmup 20] [--ranks 1,2] [--json out.json]
+                          [--set section.key=value ...] [--yardstick PATH] [--no-compile-times]
+
+Prints per rank count: particles, neighbours per particle, particle-steps per second, pair
+interactions per second, the time split (neighbour search and forces, integration, halo exchange,
+migration, gauges, output), peak memory per rank, and the parallel efficiency; then the ratio of
+mpisph's force evaluations per second on one rank to the yardstick's (../shared/calibration/
+pairbench.py, run in the same session: these machines are noisy, so speed is quoted as a ratio), and
+the Numba compile time cold (empty cache) and cached. Writes the same as JSON with --json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_CASE = ROOT / "run" / "depadova_test1.toml"
+DEFAULT_YARDSTICK = ROOT.parent / "shared" / "calibration" / "pairbench.py"
+
+
+def worker(case_path, steps, warmup, sets):
+    """Runs inside mpiexec: warm up, then time `steps` steps; rank 0 prints one JSON line."""
+    import resource
+
+    import numpy as np
+    from mpi4py import MPI
+
+    from mpisph.config import load_case, parse_override
+    from mpisph.simulation import Simulation
+
+    comm = MPI.COMM_WORLD
+    t_import = time.perf_counter()
+    case = load_case(case_path, overrides=[parse_override(s) for s in sets])
+    sim = Simulation(case, comm, None, log=lambda m: None)
+    fields = sim.fields
+    t0 = time.perf_counter()
+    sim.rates(fields)  # compiles or loads every kernel of the step
+    for _ in range(warmup):
+        sim.step()
+    first_step = time.perf_counter() - t0
+    for k in sim.timers:
+        sim.timers[k] = 0.0
+    for k in sim.decomp.timers:
+        sim.decomp.timers[k] = 0.0
+    sim.pairs = 0
+    has_gauges = sim.gauges.elevation_x.size + sim.gauges.velocity_x.size + sim.gauges.profile_x.size
+    sample_every = max(1, int(round(1.0 / case.gauges.sample_rate / 2.3e-4)))
+    comm.Barrier()
+    t1 = time.perf_counter()
+    for i in range(steps):
+        sim.step()
+        if case.physics.shepard_interval and sim.step_count % case.physics.shepard_interval == 0:
+            sim.shepard()
+        if has_gauges and i % sample_every == 0:
+            sim.sample_gauges()
+    comm.Barrier()
+    wall = time.perf_counter() - t1
+    timers = dict(sim.timers)
+    timers.update(sim.decomp.timers)
+    all_timers = comm.gather(timers, root=0)
+    pairs = comm.reduce(sim.pairs, op=MPI.SUM, root=0)
+    rss = comm.gather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, root=0)
+    if comm.Get_rank() == 0:
+        n = int(sim.initial_counts.sum())
+        evaluations = 2 * steps
+        slowest = {k: max(t[k] for t in all_timers) for k in all_timers[0]}
+        print("BENCH " + json.dumps({
+            "ranks": comm.Get_size(), "particles": n, "steps": steps, "wall_s": wall,
+            "neighbours_per_particle": 2.0 * pairs / evaluations / n,
+            "particle_steps_per_s": n * steps / wall,
+            "pair_interactions_per_s": pairs / wall,
+            "force_evaluations_per_s_particles": n * evaluations / wall,
+            "time_split_s": slowest,
+            "peak_memory_mb_per_rank": max(rss),
+            "setup_and_first_steps_s": first_step + (t0 - t_import),
+            "imbalance": sim.decomp.last_imbalance,
+        }), flush=True)
+
+
+def run_ranks(ranks, args, env):
+    mpiexec = Path(sys.executable).parent / "mpiexec"
+    cmd = [sys.executable, __file__, "--worker", str(args.case), "--steps", str(args.steps), "--warmup",
+           str(args.warmup)] + sum((["--set", s] for s in args.set), [])
+    if ranks > 1 or mpiexec.exists():
+        cmd = [str(mpiexec) if mpiexec.exists() else "mpiexec", "-n", str(ranks)] + cmd
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=3600)
+    elapsed = time.perf_counter() - t0
+    line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("BENCH ")), None)
+    if proc.returncode != 0 or line is None:
+        sys.exit(f"mpisph: error: the benchmark on {ranks} ranks failed: {proc.stderr.strip()[-400:]}")
+    result = json.loads(line[6:])
+    result["process_wall_s"] = elapsed
+    return result
+
+
+def compile_times(args):
+    """Time to the first force evaluation with an empty Numba cache, then with the cache filled."""
+    code = ("import time; t=time.perf_counter(); from mpi4py import MPI; from mpisph.config import load_case;"
+            "from mpisph.simulation import Simulation; s=Simulation(load_case(%r), MPI.COMM_WORLD, None, "
+            "log=lambda m: None); s.step(); s.sample_gauges(); s.shepard(); print(time.perf_counter()-t)"
+            % str(args.case))
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        cold = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                                    check=True).stdout.split()[-1])
+        cached = float(subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env,
+                                      check=True).stdout.split()[-1])
+    return cold, cached
+
+
+def yardstick(path, reps=20):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("pairbench", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module.run(n=30000, hdx=1.3864, reps=reps)
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("case", nargs="?", default=str(DEFAULT_CASE))
+    p.add_argument("--steps", type=int, default=200)
+    p.add_argument("--warmup", type=int, default=20)
+    p.add_argument("--ranks", default="1,2")
+    p.add_argument("--set", action="append", default=[])
+    p.add_argument("--json")
+    p.add_argument("--yardstick", default=str(DEFAULT_YARDSTICK))
+    p.add_argument("--no-compile-times", action="store_true")
+    p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = p.parse_args(argv)
+    if args.worker:
+        worker(args.case, args.steps, args.warmup, args.set)
+        return
+    if not Path(args.case).is_file():
+        sys.exit(f"mpisph: error: case file '{args.case}' does not exist; give a .toml file from run/")
+    ranks = [int(r) for r in args.ranks.split(",")]
+    results = {"case": str(args.case), "sets": args.set, "host_cpus": os.cpu_count(),
+               "date": time.strftime("%Y-%m-%d %H:%M"), "runs": []}
+    stick = yardstick(args.yardstick) if Path(args.yardstick).is_file() else None
+    for r in ranks:
+        results["runs"].append(run_ranks(r, args, dict(os.environ)))
+    stick_after = yardstick(args.yardstick) if stick else None
+    base = results["runs"][0]
+    print(f"{'ranks':>5} {'particles':>9} {'nbrs':>5} {'Mpart-steps/s':>13} {'Mpairs/s':>9} {'eff':>5} "
+          f"{'forces':>7} {'integr':>7} {'halo':>6} {'migr':>6} {'gauges':>6} {'shep':>6} {'MB/rank':>8}")
+    for run in results["runs"]:
+        ts = run["time_split_s"]
+        share = {k: 100.0 * v / run["wall_s"] for k, v in ts.items()}
+        eff = run["particle_steps_per_s"] / (base["particle_steps_per_s"] * run["ranks"] / base["ranks"])
+        run["parallel_efficiency"] = eff
+        print(f"{run['ranks']:>5} {run['particles']:>9} {run['neighbours_per_particle']:>5.1f} "
+              f"{run['particle_steps_per_s'] / 1e6:>13.3f} {run['pair_interactions_per_s'] / 1e6:>9.1f} "
+              f"{eff:>5.2f} {share['neighbours_and_forces']:>6.1f}% {share['integration']:>6.1f}% "
+              f"{share['halo']:>5.1f}% {share['migration']:>5.1f}% {share['gauges']:>5.1f}% "
+              f"{share['shepard']:>5.1f}% {run['peak_memory_mb_per_rank']:>8.0f}")
+    if stick:
+        one = next((r for r in results["runs"] if r["ranks"] == 1), None)
+        ys = 0.5 * (stick["particle_evaluations_per_s"] + stick_after["particle_evaluations_per_s"])
+        results["yardstick_particle_evaluations_per_s"] = ys
+        print(f"yardstick: {ys / 1e6:.3f} M particle force evaluations/s "
+              f"(before {stick['seconds_per_evaluation'] * 1e3:.1f} ms, after "
+              f"{stick_after['seconds_per_evaluation'] * 1e3:.1f} ms per evaluation of 30,000)")
+        if one:
+            ratio = one["force_evaluations_per_s_particles"] / ys
+            results["ratio_to_yardstick"] = ratio
+            print(f"mpisph on 1 rank: {one['force_evaluations_per_s_particles'] / 1e6:.3f} M particle force "
+                  f"evaluations/s (whole steps: halo, integration, gauges, Shepard included) = "
+                  f"{ratio:.2f} x the yardstick")
+    if not args.no_compile_times:
+        cold, cached = compile_times(args)
+        results["compile_cold_s"], results["compile_cached_s"] = cold, cached
+        print(f"start to first step: {cold:.1f} s with an empty Numba cache, {cached:.1f} s cached")
+    if args.json:
+        Path(args.json).write_text(json.dumps(results, indent=1))
+
+
+if __name__ == "__main__":
+    main()
