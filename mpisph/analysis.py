@@ -86,7 +86,7 @@ class Run:
 # -- reading a run -------------------------------------------------------------------------------
 def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
     """Header and rows of a gauge CSV; a last line cut short by a running or killed job is dropped."""
-    lines = path.read_text().splitlines()
+    lines = _read_text(path).splitlines()
     if not lines:
         raise CaseError(f"{path} is empty; the run wrote no header (was it started?)")
     header = lines[0].split(",")
@@ -100,6 +100,13 @@ def _read_table(path: Path) -> tuple[list[str], np.ndarray]:
     data = data[order]
     keep = np.concatenate([[True], np.diff(data[:, 0]) > 0]) if len(rows) else np.zeros(0, bool)
     return header, data[keep]
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise CaseError(f"{path} cannot be read ({exc.__class__.__name__}); check the file") from None
 
 
 def _require(path: Path, what: str) -> Path:
@@ -119,7 +126,7 @@ def load_run(run_dir) -> Run:
         raise CaseError(f"{path}: the case has no wavemaker (wavemaker.kind = 'none'), so there is no wave "
                         f"period to analyse over; analyse a wave run")
     try:
-        meta = json.loads(_require(path / "gauges.json", "gauge positions").read_text())
+        meta = json.loads(_read_text(_require(path / "gauges.json", "gauge positions")))
         elevation, velocity = list(meta["elevation"]), list(meta["velocity"])
         still, profile_x = float(meta["still_water_level_m"]), np.array(meta["profile_x_m"], dtype=float)
     except (json.JSONDecodeError, KeyError, TypeError, ValueError):
@@ -371,7 +378,7 @@ def read_reference_profile(path) -> tuple[np.ndarray, np.ndarray]:
     path = Path(path)
     if not path.is_file():
         raise CaseError(f"--reference {path} does not exist; give the path of a height-profile CSV")
-    lines = [ln for ln in path.read_text().splitlines() if ln.strip() and not ln.startswith("#")]
+    lines = [ln for ln in _read_text(path).splitlines() if ln.strip() and not ln.startswith("#")]
     header = lines[0].split(",") if lines else []
     heights = [i for i, name in enumerate(header) if name.startswith("H")]
     if not header or header[0] != "x_m" or not heights:
@@ -524,16 +531,8 @@ def plot_height_profile(runs: list[Run], profiles: list, labels: list[str], refe
     fig, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6.5), sharex=True,
                                      gridspec_kw={"height_ratios": (2.2, 1)})
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for k, (run, (x, mean, per_period), label) in enumerate(zip(runs, profiles, labels)):
-        colour = colours[k % len(colours)]
-        for row in per_period:
-            top.plot(x, row, color=colour, lw=0.6, alpha=0.3)
-        xb, hb = breaking_point(x, mean)
-        top.plot(x, mean, color=colour, lw=1.8, label=f"{label}: mean of the steady periods")
-        if math.isfinite(xb):
-            top.plot([xb], [hb], "v", color=colour, ms=8,
-                     label=f"{label}: largest mean H = {hb:.3f} m at x = {xb:.2f} m")
-            top.axvline(xb, color=colour, ls=":", lw=1.0)
+    for k, (profile, label) in enumerate(zip(profiles, labels)):
+        _draw_heights(top, *profile, label, colours[k % len(colours)])
     if reference is not None:
         rx, rh, rlabel = reference
         top.plot(rx, rh, "k--", lw=1.4, label=f"{rlabel} (mean)")
@@ -543,23 +542,37 @@ def plot_height_profile(runs: list[Run], profiles: list, labels: list[str], refe
                   "(near the paddle if it only decays)", fontsize=9)
     top.grid(alpha=0.3)
     top.legend(fontsize=8, loc="lower left")
-    case = runs[0].case
-    xs = np.linspace(0.0, case.geometry.length, 600)
-    depth = still_water_depth(case, xs)
-    wet = depth > 0
-    bottom.fill_between(xs[wet], depth[wet], 0.0, color="tab:blue", alpha=0.25)
-    bottom.plot(xs[wet], depth[wet], color="0.3", lw=1.2)
-    bottom.set_ylim(1.05 * depth.max(), -0.12 * depth.max())  # depth grows downwards, like the bed
-    for g in runs[0].elevation:
-        bottom.axvline(g["x_m"], color="0.6", lw=0.6)
-        bottom.text(g["x_m"], -0.06 * depth.max(), g["name"].removeprefix("section "), fontsize=7,
-                    ha="center")
-    bottom.set_ylabel("still-water depth (m)")
-    bottom.set_xlabel("x from the paddle (m)")
-    bottom.set_xlim(0.0, xs[wet][-1] if wet.any() else case.geometry.length)
+    _draw_depth(bottom, runs[0])
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _draw_heights(ax, x, mean, per_period, label, colour) -> None:
+    for row in per_period:
+        ax.plot(x, row, color=colour, lw=0.6, alpha=0.3)
+    ax.plot(x, mean, color=colour, lw=1.8, label=f"{label}: mean of the steady periods")
+    xb, hb = breaking_point(x, mean)
+    if math.isfinite(xb):
+        ax.plot([xb], [hb], "v", color=colour, ms=8, label=f"{label}: largest mean H = {hb:.3f} m at x = "
+                                                           f"{xb:.2f} m")
+        ax.axvline(xb, color=colour, ls=":", lw=1.0)
+
+
+def _draw_depth(ax, run: Run) -> None:
+    """Still-water depth from the paddle to the shoreline, growing downwards like the bed; gauges marked."""
+    xs = np.linspace(0.0, run.case.geometry.length, 600)
+    depth = still_water_depth(run.case, xs)
+    wet = depth > 0
+    ax.fill_between(xs[wet], depth[wet], 0.0, color="tab:blue", alpha=0.25)
+    ax.plot(xs[wet], depth[wet], color="0.3", lw=1.2)
+    ax.set_ylim(1.05 * depth.max(), -0.12 * depth.max())
+    for g in run.elevation:
+        ax.axvline(g["x_m"], color="0.6", lw=0.6)
+        ax.text(g["x_m"], -0.06 * depth.max(), g["name"].removeprefix("section "), fontsize=7, ha="center")
+    ax.set_ylabel("still-water depth (m)")
+    ax.set_xlabel("x from the paddle (m)")
+    ax.set_xlim(0.0, xs[wet][-1] if wet.any() else run.case.geometry.length)
 
 
 # -- command line --------------------------------------------------------------------------------

@@ -408,3 +408,13 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path, make_args, message):
     lines = done.stderr.splitlines()
     assert len(lines) == 1 and lines[0].startswith("mpisph: error: ") and message in lines[0], done.stderr
     assert not (tmp_path / "out").exists()  # nothing written on bad input
+
+
+def test_reference_profile_is_read_as_the_mean_of_its_periods(tmp_path):
+    x, mean = analysis.read_reference_profile(ROOT / "docs" / "data" / "sphysics-test1-height-profile.csv")
+    assert x[0] == 0.5 and x.size == 98  # its first row, and one row per 0.25 m to 24.75 m
+    assert mean[0] == pytest.approx((0.10222 + 0.10177 + 0.10197) / 3, abs=1e-12)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("# a comment\nx,height\n0.5,0.1\n")
+    with pytest.raises(CaseError, match="x_m,H_"):
+        analysis.read_reference_profile(bad)
