@@ -216,7 +216,9 @@ def _check_value(where: str, key: Key, value):
         try:
             value = float(value)
         except OverflowError:  # an integer too large for a float
-            raise CaseError(f"{where} = {value:.3e} is out of range; give a smaller number") from None
+            digits = int(value.bit_length() * math.log10(2)) + 1  # str() of it may be refused too
+            raise CaseError(f"{where} is an integer of about {digits} digits, out of range; give a smaller "
+                            f"number") from None
         if not math.isfinite(value):
             raise CaseError(f"{where} must be finite, got {value!r}")
     elif key.type is int:
@@ -346,8 +348,9 @@ def check_consistency(case: Case) -> None:
         raise CaseError("the speed of sound is zero (physics.gravity = 0 and physics.c0 = 0); set physics.c0")
     if case.integrator.dt_min >= case.integrator.dt_max:
         raise CaseError("integrator.dt_min must be below integrator.dt_max")
-    if not case.c0 > 0:
-        raise CaseError("the speed of sound is 0 (physics.gravity = 0 and physics.c0 = 0); set physics.c0")
+    if not case.c0 ** 2 > 0:  # squared: a c0 of 1e-200 underflows to 0 in the equation of state
+        raise CaseError(f"the speed of sound c0 = {case.c0:g} m/s is zero or vanishingly small (physics.c0, or "
+                        f"physics.gravity for coefsound); set physics.c0")
     # the still water at rest starts denser at the bottom (Tait, hydrostatic); a band narrower than
     # that would stop the run at step 0 with a message about instability
     deepest = fluid_layers - min([0.0] + list(g.bottom_z) if g.kind == "flume" else [0.0])
@@ -357,10 +360,14 @@ def check_consistency(case: Case) -> None:
         raise CaseError(f"physics.density_band = {ph.density_band:g} is narrower than the hydrostatic density "
                         f"range of the water at rest ({start:.3g}); widen the band or raise physics.coefsound")
     width = g.column_width if g.kind == "dam_break" else g.length
-    estimate = width * fluid_layers / p.dx ** 2 + 4 * (g.length + 2 * g.height) / p.dx
+    # (width / dx) * (depth / dx), not / dx**2, which underflows to 0 for a tiny dx
+    estimate = (width / p.dx) * (fluid_layers / p.dx) + 4 * (g.length + 2 * g.height) / p.dx
     if estimate > MAX_PARTICLES:
         raise CaseError(f"the case would hold about {estimate:.2g} particles, more than {MAX_PARTICLES:.0e}; "
                         f"increase particles.dx or shrink the geometry")
+    if 0 < case.gauges.profile_spacing < p.dx:  # finer than the particles measures nothing new
+        raise CaseError(f"gauges.profile_spacing = {case.gauges.profile_spacing:g} m is finer than particles.dx; "
+                        f"use at least {p.dx:g} m, or 0 to turn the profile off")
     if case.wavemaker.kind == "piston":
         from .wavemaker import piston_stroke
 
