@@ -492,7 +492,10 @@ class Simulation:
             if not path.exists():
                 continue
             lines = path.read_text().splitlines(keepends=True)
-            kept = lines[:1] + [ln for ln in lines[1:] if float(ln.split(",", 1)[0]) <= self.t + 1e-9]
+            # the rows hold t rounded to 6 decimals (flush_gauges): compare rounded with rounded, or
+            # the checkpoint's own row is dropped whenever its time rounds up
+            until = float(f"{self.t:.6f}")
+            kept = lines[:1] + [ln for ln in lines[1:] if float(ln.split(",", 1)[0]) <= until]
             tmp = path.with_suffix(".csv.tmp")
             tmp.write_text("".join(kept))
             os.replace(tmp, path)

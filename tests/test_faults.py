@@ -1,0 +1,254 @@
+"""Runtime failures on 2 ranks: every fault ends both ranks promptly with one message and an exit
+code (docs/errors.md), and what can be checkpointed is, so that --restart continues.
+
+Faults are injected with MPISPH_TEST_FAULT="kind:rank:step" (simulation._inject_fault, at the end
+of that step) or sent as real signals to one rank. Each run is a 220-particle tank a few dozen
+steps long in its own mpiexec, killed by the subprocess timeout if anything hangs.
+"""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from conftest import MPIEXEC, ROOT, run_mpisph
+
+from mpisph.config import dumps_toml
+from mpisph.errors import EXIT_RUNTIME
+from mpisph.geometry import FIELDS
+from mpisph.output import has_checkpoint, load_checkpoint
+
+pytestmark = pytest.mark.mpi
+
+# ~22 steps of ~4.6e-4 s, a checkpoint every ~5 steps, one elevation gauge sampled every step
+CASE = {
+    "case": {"name": "faults"},
+    "geometry": {"kind": "tank", "length": 0.4, "height": 0.3, "water_depth": 0.12},
+    "particles": {"dx": 0.02},
+    "gauges": {"elevation_x": [0.2], "sample_rate": 10000.0},
+    "run": {"t_end": 0.01, "checkpoint_interval": 0.002, "progress_interval": 0.0},
+}
+# the issue's bound is 10 s from the fault to both ranks gone; this margin absorbs a loaded machine
+FAULT_TO_END_BOUND_S = 30.0
+TIMEOUT_S = 120  # startup (imports, cached kernels) included: only a hang gets near it
+
+
+@pytest.fixture(scope="module")
+def case_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("case") / "faults.toml"
+    path.write_text(dumps_toml(CASE))
+    return path
+
+
+def _run(args, env=None, ranks=2):
+    start = time.monotonic()
+    proc = run_mpisph([str(a) for a in args], ranks=ranks, env=env, timeout=TIMEOUT_S)
+    proc.wall = time.monotonic() - start
+    proc.ended = time.time()
+    return proc
+
+
+def _fault_to_end(proc, out: Path) -> float:
+    """Upper bound on fault-to-exit: case.toml is written just before the first step, and every
+    fault here comes within a few steps (milliseconds) of it."""
+    return proc.ended - (out / "case.toml").stat().st_mtime
+
+
+def _error_lines(proc):
+    return [ln for ln in proc.stderr.splitlines() if ln.startswith("mpisph:")]
+
+
+def _final_state(run_dir):
+    state, fields = load_checkpoint(run_dir)
+    order = np.argsort(fields["gid"])
+    return state, {k: v[order] for k, v in fields.items()}
+
+
+def _assert_same_state(a, b):
+    (state_a, fields_a), (state_b, fields_b) = a, b
+    assert state_a["step"] == state_b["step"] and state_a["time"] == state_b["time"]
+    for name in FIELDS:
+        assert np.array_equal(fields_a[name], fields_b[name]), name
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(case_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("whole") / "run"
+    proc = _run([case_file, "--out", out, "--quiet"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["steps"] >= 15 and summary["fluid_particles_removed"] == 0
+    return out
+
+
+@pytest.mark.timeout(200)
+def test_exception_on_rank_1_aborts_both_ranks(case_file, tmp_path):
+    out = tmp_path / "run"
+    proc = _run([case_file, "--out", out, "--quiet"], env={"MPISPH_TEST_FAULT": "exception:1:3"})
+    # Decomposition.abort -> MPI_Abort(3): MPICH's mpiexec reports the abort code as its exit code
+    assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
+    lines = _error_lines(proc)
+    expected = "mpisph: error: [rank 1/2] RuntimeError: injected test fault at step 3 (step 3, t = 0.001391 s)"
+    assert lines == [expected], proc.stderr
+    assert "Traceback" not in proc.stderr
+    assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
+
+
+@pytest.mark.timeout(200)
+@pytest.mark.parametrize("kind, rank, cause", [
+    ("nan", 0, "a non-finite value (NaN or infinity) appeared on rank 0 at step 3, t = 0.001391 s"),
+    ("density", 1, "a density left rho0 * (1 +- 0.3) on rank 1 at step 3, t = 0.001391 s"),
+])
+def test_bad_state_stops_both_ranks_with_the_last_good_state(case_file, uninterrupted, tmp_path, kind, rank,
+                                                              cause):
+    out = tmp_path / "run"
+    proc = _run([case_file, "--out", out, "--quiet"], env={"MPISPH_TEST_FAULT": f"{kind}:{rank}:3"})
+    assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
+    expected = (f"mpisph: error: {cause}; the run is unstable: lower integrator.cfl or raise physics.coefsound; "
+                f"the last good state is checkpointed in {out}")
+    assert proc.stderr.splitlines() == [expected]
+    assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
+    # the value was spoiled at the end of step 3; the last state that passed the check is step 2's
+    state, fields = _final_state(out)
+    assert state["step"] == 2
+    assert all(np.isfinite(fields[k]).all() for k in FIELDS)
+    assert fields["rho"].max() < 1.3 * 1000.0
+    # and it is a real state of the run: continuing from it ends where the uninterrupted run ends
+    proc = _run(["--restart", out, "--quiet"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    _assert_same_state(_final_state(out), _final_state(uninterrupted))
+
+
+@pytest.mark.timeout(200)
+def test_time_step_below_the_floor_stops_the_run(case_file, tmp_path):
+    out = tmp_path / "run"
+    # the stable step of this case is ~4.6e-4 s: a floor above it is hit at once
+    proc = _run([case_file, "--out", out, "--quiet", "--set", "integrator.dt_min=9e-4"])
+    assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
+    (line,) = proc.stderr.splitlines()
+    assert line.startswith("mpisph: error: the time step collapsed to ") and "e-04 s (below" in line
+    assert "below integrator.dt_min = 0.0009 s) at step 0, t = 0.000000 s" in line
+    assert _final_state(out)[0]["step"] == 0  # the initial state, checkpointed
+
+
+@pytest.mark.timeout(200)
+def test_particles_thrown_out_are_removed_and_counted(case_file, uninterrupted, tmp_path):
+    # rank 1's fluid leaves the domain at step 3: tolerated, it is removed and counted
+    out = tmp_path / "tolerated"
+    proc = _run([case_file, "--out", out, "--quiet", "--set", "run.max_lost_fraction=1.0"],
+                env={"MPISPH_TEST_FAULT": "escape:1:3"})
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    removed = summary["fluid_particles_removed"]
+    fluid = summary["particles"]["fluid"]
+    assert 0 < removed < fluid
+    fluid_mass = 1000.0 * 0.02 ** 2
+    assert summary["mass_end_kg_per_m"] == pytest.approx(summary["mass_start_kg_per_m"] - removed * fluid_mass)
+    _, fields = _final_state(out)
+    assert int(np.sum(fields["kind"] == 0)) == fluid - removed
+    whole = json.loads((uninterrupted / "summary.json").read_text())
+    assert summary["steps"] == whole["steps"]
+    # the default run.max_lost_fraction (1%) stops the run instead, on both ranks
+    out = tmp_path / "stopped"
+    proc = _run([case_file, "--out", out, "--quiet"], env={"MPISPH_TEST_FAULT": "escape:1:3"})
+    assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
+    (line,) = proc.stderr.splitlines()
+    assert f"mpisph: error: {removed} fluid particles" in line
+    assert "left the domain by step 4" in line and "more than run.max_lost_fraction" in line
+
+
+@pytest.mark.timeout(300)
+@pytest.mark.parametrize("rank", [0, 1])
+def test_sigterm_on_one_rank_checkpoints_and_restarts(case_file, uninterrupted, tmp_path, rank):
+    out = tmp_path / "run"
+    proc = _run([case_file, "--out", out, "--quiet"], env={"MPISPH_TEST_FAULT": f"sigterm:{rank}:7"})
+    assert proc.returncode == 128 + signal.SIGTERM, proc.stdout + proc.stderr
+    expected = (f"mpisph: stopped by signal 15 at step 7, t = {_time_at(uninterrupted, 7)} s; checkpoint "
+                f"written, continue with --restart {out}")
+    assert proc.stderr.splitlines() == [expected]
+    assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
+    assert _final_state(out)[0]["step"] == 7
+    proc = _run(["--restart", out, "--quiet"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    _assert_same_state(_final_state(out), _final_state(uninterrupted))
+    assert (out / "gauges.csv").read_text() == (uninterrupted / "gauges.csv").read_text()
+
+
+def _time_at(run_dir, step):
+    """t after `step` steps of the uninterrupted run, as the messages print it."""
+    rows = (run_dir / "gauges.csv").read_text().splitlines()[1:]
+    return rows[step].split(",")[0]  # a gauge row every step (10 kHz > 1/dt); row 0 is t = 0
+
+
+def _rank_pids(out: Path, timeout=60.0) -> dict:
+    """{rank: pid} of the mpisph processes writing to `out` (Linux /proc; MPICH sets PMI_RANK)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        found = {}
+        for proc_dir in Path("/proc").iterdir():
+            try:
+                cmd = (proc_dir / "cmdline").read_bytes().split(b"\0")
+                if b"mpisph" not in cmd or str(out).encode() not in cmd:
+                    continue
+                env = dict(v.split(b"=", 1) for v in (proc_dir / "environ").read_bytes().split(b"\0") if b"=" in v)
+                if b"PMI_RANK" in env:
+                    found[int(env[b"PMI_RANK"])] = int(proc_dir.name)
+            except (OSError, ValueError):
+                continue
+        if len(found) == 2:
+            return found
+        time.sleep(0.2)
+    raise AssertionError(f"the two ranks writing {out} did not appear")
+
+
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="finds the rank processes through /proc")
+@pytest.mark.timeout(300)
+def test_sigint_sent_to_one_rank_stops_both(case_file, tmp_path):
+    """A real signal from outside to rank 1 only, in the middle of a long run."""
+    out = tmp_path / "run"
+    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "mpisph", str(case_file), "--out", str(out), "--quiet",
+           "--t-end", "100"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        pids = _rank_pids(out)
+        deadline = time.monotonic() + 60
+        while not list((out / "checkpoints").glob("ckpt_*.h5")):  # stepping, past the first checkpoint
+            assert time.monotonic() < deadline and proc.poll() is None, "the run did not start stepping"
+            time.sleep(0.1)
+        sent = time.monotonic()
+        os.kill(pids[1], signal.SIGINT)
+        _, err = proc.communicate(timeout=TIMEOUT_S)
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 128 + signal.SIGINT, err
+    (line,) = err.splitlines()
+    assert line.startswith("mpisph: stopped by signal 2 at step ") and f"--restart {out}" in line
+    step = int(line.split("at step ")[1].split(",")[0])
+    assert _final_state(out)[0]["step"] == step
+    assert took < FAULT_TO_END_BOUND_S
+
+
+@pytest.mark.timeout(300)
+def test_sigkill_mid_run_then_restart_matches_the_uninterrupted_run(case_file, uninterrupted, tmp_path):
+    out = tmp_path / "run"
+    proc = _run([case_file, "--out", out, "--quiet"], env={"MPISPH_TEST_FAULT": "sigkill:1:12"})
+    # no message of ours can be printed; MPICH's mpiexec ends the other rank and exits with 9
+    assert proc.returncode != 0, proc.stdout + proc.stderr
+    assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
+    assert has_checkpoint(out)
+    killed_at = _final_state(out)[0]["step"]
+    assert 5 <= killed_at < 12  # a periodic checkpoint before the kill, none after it
+    proc = _run(["--restart", out, "--quiet"])
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    _assert_same_state(_final_state(out), _final_state(uninterrupted))
+    assert (out / "gauges.csv").read_text() == (uninterrupted / "gauges.csv").read_text()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["steps"] == json.loads((uninterrupted / "summary.json").read_text())["steps"]
