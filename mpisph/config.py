@@ -152,6 +152,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                 "seconds.", low=0.0, high=1e6),
         "max_lost_fraction": _k(float, 0.01, "", "Stop if more than this fraction of fluid particles left "
                                 "the domain.", low=0.0, high=1.0),
+        "stall_timeout": _k(float, 600.0, "s (wall)", "End every rank if no step finishes for this long "
+                            "(a rank hangs); counted from the end of the first step, which compiles the "
+                            "kernels. 0 = never.", low=0.0, high=1e6),
     },
 }
 

@@ -95,6 +95,40 @@ class StopFlag:
         self.signum = signum
 
 
+class Watchdog:
+    """Ends every rank when no step has finished for `timeout` wall-clock seconds.
+
+    A rank that hangs (a deadlock, an endless loop, a stuck file system) leaves the others waiting
+    in a collective forever, where no signal handler of ours runs. This thread needs no help from
+    the main one: mpi4py releases the GIL inside blocking MPI calls, and MPI_Abort from a second
+    thread is allowed at MPI_THREAD_MULTIPLE, the level mpi4py asks for."""
+
+    def __init__(self, timeout: float, on_stall):
+        import threading
+
+        self.timeout = timeout
+        self.on_stall = on_stall
+        self.last = None  # armed by the first beat
+        self._done = threading.Event()
+        self._thread = threading.Thread(target=self._watch, name="mpisph-watchdog", daemon=True)
+
+    def start(self):
+        if self.timeout > 0:
+            self._thread.start()
+
+    def beat(self):
+        self.last = time.monotonic()
+
+    def stop(self):
+        self._done.set()
+
+    def _watch(self):
+        while not self._done.wait(min(1.0, self.timeout / 4)):
+            if self.last is not None and time.monotonic() - self.last > self.timeout:
+                self.on_stall(time.monotonic() - self.last)
+                return
+
+
 class Simulation:
     def __init__(self, case, comm, run_dir: Path | None, log=print, restart_from: Path | None = None):
         self.case = case
@@ -372,6 +406,8 @@ class Simulation:
         self.output = output
         self.stop.install()
         case = self.case
+        watchdog = Watchdog(case.run.stall_timeout, self._stalled)
+        watchdog.start()
         wall0 = time.perf_counter()
         self._t_start = self.t
         steps0 = self.step_count
@@ -389,6 +425,7 @@ class Simulation:
         try:
             while self.t < case.run.t_end - 1e-12:
                 self._last_dt = self.step()
+                watchdog.beat()  # from the end of the first step on: that one compiles the kernels
                 if case.physics.shepard_interval and self.step_count % case.physics.shepard_interval == 0:
                     self.shepard()
                 if has_gauges and self.t >= self.next_sample - 1e-12:
@@ -411,15 +448,24 @@ class Simulation:
         except RunError:
             if output is not None:
                 self._checkpoint(last_good=True)
+            watchdog.stop()
             raise
         except Interrupted:
             if output is not None:
                 self._checkpoint()
+            watchdog.stop()
             raise
         if output is not None:
             self._checkpoint()
+        watchdog.stop()  # (any other exception ends the process through Decomposition.abort)
         self.wall = time.perf_counter() - wall0
         self.steps_run = self.step_count - steps0
+
+    def _stalled(self, seconds: float):
+        """Called by the watchdog thread: end every rank, naming where the run stood."""
+        self.decomp.abort(f"no step finished for {seconds:.0f} s (after step {self.step_count}, t = {self.t:.6f} s):"
+                          f" a rank hangs or a step is slower than run.stall_timeout = "
+                          f"{self.case.run.stall_timeout:g} s; raise it if the steps really are that slow")
 
     def _snapshot(self):
         t0 = time.perf_counter()

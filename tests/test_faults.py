@@ -8,6 +8,7 @@ steps long in its own mpiexec, killed by the subprocess timeout if anything hang
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -55,8 +56,10 @@ def _run(args, env=None, ranks=2):
 
 def _fault_to_end(proc, out: Path) -> float:
     """Upper bound on fault-to-exit: case.toml is written just before the first step, and every
-    fault here comes within a few steps (milliseconds) of it."""
-    return proc.ended - (out / "case.toml").stat().st_mtime
+    fault here comes within a few steps (milliseconds) of it. Printed for pytest -s."""
+    seconds = proc.ended - (out / "case.toml").stat().st_mtime
+    print(f"fault to end of both ranks <= {seconds:.2f} s (whole mpiexec {proc.wall:.2f} s)")
+    return seconds
 
 
 def _error_lines(proc):
@@ -252,3 +255,19 @@ def test_sigkill_mid_run_then_restart_matches_the_uninterrupted_run(case_file, u
     assert (out / "gauges.csv").read_text() == (uninterrupted / "gauges.csv").read_text()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] == json.loads((uninterrupted / "summary.json").read_text())["steps"]
+
+
+@pytest.mark.timeout(200)
+def test_a_hanging_rank_is_ended_by_the_watchdog(case_file, tmp_path):
+    """Rank 1 sleeps for an hour at step 3; rank 0 waits in a collective, where no signal handler
+    runs. The watchdog of run.stall_timeout ends both."""
+    out = tmp_path / "run"
+    proc = _run([case_file, "--out", out, "--quiet", "--set", "run.stall_timeout=2"],
+                env={"MPISPH_TEST_FAULT": "hang:1:3"})
+    assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
+    lines = _error_lines(proc)
+    assert lines, proc.stderr
+    # every rank's watchdog may fire before MPI_Abort lands; each names the same place
+    for line in lines:
+        assert re.search(r"no step finished for \d+ s \(after step 3, t = 0.001391 s\): a rank hangs", line), line
+    assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
