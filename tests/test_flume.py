@@ -1,0 +1,128 @@
+"""The wave flume: geometry, piston stroke, gauges and the generated wave against linear theory."""
+
+import math
+
+import numpy as np
+import pytest
+from mpi4py import MPI
+
+from mpisph.config import load_case, parse_override
+from mpisph.errors import CaseError
+from mpisph.geometry import build
+from mpisph.gauges import make_gauges
+from mpisph.simulation import Simulation
+from mpisph.sph import FLUID, PADDLE, WALL
+from mpisph.wavemaker import Piston, piston_stroke, wavenumber
+
+TEST1 = "run/depadova_test1.toml"
+
+
+def _case(*sets, path=TEST1):
+    return load_case(path, overrides=[parse_override(s) for s in sets])
+
+
+def test_stroke_for_the_seed_wave():
+    # Biesel: H/S = 2 (cosh 2kd - 1) / (sinh 2kd + 2kd) = 0.937 at d = 0.70 m, T = 2 s
+    assert piston_stroke(0.11, 2.0, 0.70) == pytest.approx(0.1174, abs=5e-4)
+    assert 2 * math.pi / wavenumber(2.0, 0.70) == pytest.approx(4.624, abs=2e-3)
+
+
+def test_piston_ramp_is_smooth():
+    paddle = Piston(0.1174, 2.0, 4.0)
+    t = np.linspace(0, 8, 8001)
+    x = np.array([paddle.position(s) for s in t])
+    v = np.array([paddle.velocity(s) for s in t])
+    assert x[0] == 0 and v[0] == 0
+    assert np.allclose(np.gradient(x, t), v, atol=2e-4)  # velocity is the derivative of position
+    assert np.max(np.abs(x[t > 4])) == pytest.approx(0.1174 / 2, rel=1e-3)
+
+
+def test_test1_geometry_counts_and_clearances():
+    case = _case()
+    particles, domain = build(case, stroke=0.1174)
+    kind = particles["kind"]
+    n_fluid = int(np.sum(kind == FLUID))
+    assert 25000 < n_fluid < 29000  # the paper: about 30,000 particles in all
+    assert 28000 < kind.size < 32000
+    assert np.sum(kind == PADDLE) > 0 and np.sum(kind == WALL) > 0
+    fluid = kind == FLUID
+    x, z = particles["x"][fluid], particles["z"][fluid]
+    # every fluid particle at least dx/2 from every boundary particle
+    bx, bz = particles["x"][~fluid], particles["z"][~fluid]
+    dx = case.particles.dx
+    nearest = np.full(x.size, np.inf)
+    for k in range(0, bx.size, 500):
+        d = np.hypot(x[:, None] - bx[None, k:k + 500], z[:, None] - bz[None, k:k + 500]).min(axis=1)
+        nearest = np.minimum(nearest, d)
+    assert nearest.min() >= 0.5 * dx * (1 - 1e-6)
+    # the bottom layer has no gap where the slope meets the flat part (spacing about dx)
+    bed = (kind == WALL) & (particles["z"] < 0.9) & (particles["x"] > 0.1) & (particles["x"] < 29.8)
+    first_layer = bed & (np.abs(particles["z"] - domain.bed(particles["x"])) < 1e-9)
+    xs = np.sort(particles["x"][first_layer])
+    assert np.diff(xs).max() < 1.05 * dx
+
+
+def test_gauges_by_section_and_errors():
+    case = _case()
+    _, domain = build(case, stroke=0.1174)
+    g = make_gauges(case, domain)
+    assert g.elevation_x[:5] == pytest.approx([10.56, 19.80, 22.44, 23.32, 24.20])
+    assert g.velocity_z == pytest.approx(domain.bed(g.velocity_x) + 0.1)
+    with pytest.raises(CaseError, match="outside the flume"):
+        make_gauges(_case("gauges.elevation_x=[31.0]"), domain)
+    with pytest.raises(CaseError, match="dry beach"):
+        make_gauges(_case("gauges.elevation_sections=[40.0]"), domain)
+    with pytest.raises(CaseError, match="above the still-water level"):
+        make_gauges(_case("gauges.velocity_above_bottom=0.8"), domain)
+
+
+def test_elevation_gauge_in_a_still_tank_reads_the_still_water_level():
+    """A surface gauge in water at rest reads the still-water level within dx/4."""
+    case = load_case("run/still_water.toml", overrides=[parse_override("gauges.elevation_x=[0.3, 0.5, 0.71]")])
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    sim.sample_gauges()
+    eta = np.array(sim.gauge_rows[-1][1:])
+    assert np.all(np.abs(eta) < case.particles.dx / 4), eta
+
+
+SHORT_FLUME = ["particles.dx=0.044", "particles.h=0.061", "geometry.length=20.0",
+               "geometry.bottom_x=[0.0, 6.0, 20.0]", "geometry.bottom_z=[0.0, 0.0, 0.7]",
+               "geometry.height=1.0", "gauges.elevation_sections=[]", "gauges.elevation_x=[1.5, 3.5]",
+               "gauges.velocity_sections=[]", "gauges.profile_spacing=0", "physics.boundary_viscosity_factor=0",
+               "wavemaker.ramp_periods=1",
+               "physics.delta=0.1", "run.t_end=9.0"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_generated_wave_period_and_wavelength_match_linear_theory():
+    """Period within 1% of 2 s; wavelength from the phase lag between two gauges 2 m apart
+    within 3% of linear theory's 4.62 m; no fluid particle below the bed or behind the paddle."""
+    case = _case(*SHORT_FLUME)
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    sim.run()
+    rows = np.array(sim.gauge_rows)
+    t, eta1, eta2 = rows[:, 0], rows[:, 1], rows[:, 2]
+    period = case.wavemaker.period
+    window = (t >= 9.0 - 2 * period - 1e-9) & (t <= 9.0 + 1e-9)  # the last two whole periods
+    omega = 2 * math.pi / period
+    # least-squares fit of a cos + b sin at the paddle frequency: the phase of each gauge
+    basis = np.stack([np.cos(omega * t[window]), np.sin(omega * t[window]), np.ones(window.sum())], 1)
+    phases = []
+    for eta in (eta1, eta2):
+        coef = np.linalg.lstsq(basis, eta[window], rcond=None)[0]
+        phases.append(math.atan2(coef[1], coef[0]))
+    lag = (phases[1] - phases[0]) % (2 * math.pi)
+    wavelength = 2 * math.pi * 2.0 / lag
+    assert wavelength == pytest.approx(2 * math.pi / wavenumber(2.0, 0.7), rel=0.03)
+    # zero up-crossings of the gauge nearer the paddle
+    e = eta1[window] - eta1[window].mean()
+    tw = t[window]
+    up = np.flatnonzero((e[:-1] < 0) & (e[1:] >= 0))
+    crossings = tw[up] - e[up] * (tw[up + 1] - tw[up]) / (e[up + 1] - e[up])
+    assert np.mean(np.diff(crossings)) == pytest.approx(period, rel=0.01)
+    f = sim.fields
+    fluid = f["kind"] == FLUID
+    below = fluid & (f["z"] < sim.domain.bed(f["x"]))
+    assert below.sum() == 0 and sim.removed == 0
+    assert np.all(f["x"][fluid] > sim.wavemaker.position(sim.t))

@@ -1,0 +1,170 @@
+"""What damps the wave: run the Test 1 flume with one setting changed at a time.
+
+    python tools/propagation_study.py [--dx 0.022] [--t-end 20] [--ranks 2] [--out DIR]
+                                      [--only NAME,NAME] [--jobs 1]
+
+Each variant is the paper-stated Test 1 case (run/depadova_test1.toml) with the overrides listed in
+VARIANTS; h follows dx at the paper's dx/h = 0.7213. For each variant the table gives the wave
+height at the reference point (0.5 m offshore of section 76), at sections 76 and 55, the largest
+height and where it stands (the breaking point when the wave breaks), the cost (steps, wall time)
+and whether the run stayed stable. Writes DIR/propagation.md, DIR/propagation.csv and
+DIR/height_profiles.png (all variants on one plot). A variant that already ran in DIR is reused.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+CASE = ROOT / "run" / "depadova_test1.toml"
+DX_OVER_H = 0.022 / 0.0305
+
+# one lever at a time, each built on the one before where marked "+"
+VARIANTS = {
+    "sphysics_like": ["physics.xsph=0.5", "wavemaker.ramp_periods=0"],
+    "paper_case": [],
+    "no_boundary_viscosity": ["physics.boundary_viscosity_factor=0"],
+    "+delta_sph": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1"],
+    "+no_shepard": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0"],
+    "+symplectic": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0",
+                    "integrator.scheme=\"symplectic\""],
+    "+wendland": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0",
+                  "integrator.scheme=\"symplectic\"", "particles.kernel=\"wendland_c2\""],
+    "alpha_0.01": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0",
+                   "integrator.scheme=\"symplectic\"", "physics.alpha=0.01"],
+    "alpha_0.01_wendland": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1",
+                            "physics.shepard_interval=0", "integrator.scheme=\"symplectic\"",
+                            "physics.alpha=0.01", "particles.kernel=\"wendland_c2\""],
+    "boundary_viscosity_x2": ["physics.boundary_viscosity_factor=2"],
+    "coefsound_15": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.coefsound=15"],
+    "no_ramp": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "wavemaker.ramp_periods=0"],
+}
+
+REFERENCE_X = 10.06
+SECTIONS = {"76": 10.56, "55": 19.80, "49": 22.44}
+
+
+def run_variant(name, sets, args, out: Path):
+    run_dir = out / name.replace("+", "plus_")
+    if (run_dir / "summary.json").is_file():
+        return run_dir
+    dx = args.dx
+    cmd = [sys.executable, "-m", "mpisph", str(CASE), "--out", str(run_dir), "--quiet", "--overwrite",
+           "--t-end", str(args.t_end), "--set", f"particles.dx={dx}", "--set", f"particles.h={dx / DX_OVER_H}",
+           "--set", "case.name=\"study\""]
+    for s in sets:
+        cmd += ["--set", s]
+    if args.ranks > 1:
+        mpiexec = Path(sys.executable).parent / "mpiexec"
+        cmd = [str(mpiexec) if mpiexec.exists() else "mpiexec", "-n", str(args.ranks)] + cmd
+    t0 = time.perf_counter()
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    (out / f"{run_dir.name}.log").write_text(proc.stdout + proc.stderr + f"\nwall {time.perf_counter() - t0:.1f} s\n")
+    return run_dir
+
+
+def summarise(name, run_dir: Path) -> dict:
+    from mpisph.analysis import height_profile
+
+    row = {"variant": name}
+    summary_path = run_dir / "summary.json"
+    if not summary_path.is_file():
+        log = (run_dir.parent / f"{run_dir.name}.log")
+        row["stable"] = "failed: " + (log.read_text().strip().splitlines()[-2][:80] if log.is_file() else "?")
+        return row
+    summary = json.loads(summary_path.read_text())
+    try:
+        x, height, _ = height_profile(run_dir)
+    except Exception as exc:  # noqa: BLE001 - a variant whose wave never arrived still gets a row
+        row["stable"] = f"no profile: {exc}"
+        return row
+    import numpy as np
+
+    ok = np.isfinite(height)
+    row["H_reference_m"] = float(np.interp(REFERENCE_X, x[ok], height[ok]))
+    for s, xs in SECTIONS.items():
+        row[f"H_section_{s}_m"] = float(np.interp(xs, x[ok], height[ok])) if x[ok].max() >= xs else float("nan")
+    beyond = ok & (x > 11.88)
+    if beyond.any():
+        k = np.flatnonzero(beyond)[np.argmax(height[beyond])]
+        row["H_max_on_slope_m"] = float(height[k])
+        row["x_of_H_max_m"] = float(x[k])
+        row["section_of_H_max"] = float(100 - x[k] / 0.44)
+    row["steps"] = summary["steps"]
+    row["wall_s"] = summary["wall_time_s"]
+    row["removed"] = summary["fluid_particles_removed"]
+    row["stable"] = "yes"
+    return row
+
+
+def write_outputs(rows, run_dirs, out: Path):
+    keys = ["variant", "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
+            "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max", "steps", "wall_s", "removed", "stable"]
+    with open(out / "propagation.csv", "w", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=keys)
+        writer.writeheader()
+        for r in rows:
+            writer.writerow({k: r.get(k, "") for k in keys})
+    lines = ["| variant | H ref (m) | H s76 (m) | H s55 (m) | H s49 (m) | H max on slope (m) | at section | "
+             "steps | wall (s) | removed | stable |", "|" + " --- |" * 11]
+    f = lambda v, d=3: (f"{v:.{d}f}" if isinstance(v, float) else str(v)) if v != "" else ""  # noqa: E731
+    for r in rows:
+        lines.append("| " + " | ".join([r["variant"], f(r.get("H_reference_m", "")), f(r.get("H_section_76_m", "")),
+                                        f(r.get("H_section_55_m", "")), f(r.get("H_section_49_m", "")),
+                                        f(r.get("H_max_on_slope_m", "")), f(r.get("section_of_H_max", ""), 1),
+                                        str(r.get("steps", "")), f(r.get("wall_s", ""), 0),
+                                        str(r.get("removed", "")), r.get("stable", "")]) + " |")
+    (out / "propagation.md").write_text("\n".join(lines) + "\n")
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from mpisph.analysis import height_profile
+
+    fig, ax = plt.subplots(figsize=(10, 4.5))
+    for name, run_dir in run_dirs.items():
+        try:
+            x, height, _ = height_profile(run_dir)
+        except Exception:  # noqa: BLE001
+            continue
+        ax.plot(x, height, label=name)
+    ax.axvline(REFERENCE_X, color="k", lw=0.6, ls=":")
+    ax.axvline(11.88, color="0.5", lw=0.6, ls="--")
+    ax.axhline(0.11, color="k", lw=0.6)
+    ax.set_xlabel("x from the paddle (m)")
+    ax.set_ylabel("wave height (m)")
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out / "height_profiles.png", dpi=110)
+    print((out / "propagation.md").read_text())
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--dx", type=float, default=0.022)
+    p.add_argument("--t-end", type=float, default=20.0)
+    p.add_argument("--ranks", type=int, default=2)
+    p.add_argument("--out", default="runs/propagation")
+    p.add_argument("--only", default="")
+    p.add_argument("--jobs", type=int, default=1, help="variants run side by side")
+    args = p.parse_args(argv)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    names = [n for n in VARIANTS if not args.only or n in args.only.split(",")]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+        run_dirs = dict(zip(names, pool.map(lambda n: run_variant(n, VARIANTS[n], args, out), names)))
+    rows = [summarise(n, d) for n, d in run_dirs.items()]
+    write_outputs(rows, run_dirs, out)
+
+
+if __name__ == "__main__":
+    main()
