@@ -68,9 +68,10 @@ def _write_fault(rank: int, step: int) -> bool:
     return int(fault_rank) == rank and step >= int(fault_step)
 
 
-def _die_halfway(fh) -> None:
+def _die_halfway(fh, dying: bool = True) -> None:
     fh.flush()  # some datasets are on disk, the rest are not: the worst moment to die
-    os.kill(os.getpid(), signal.SIGKILL)
+    if dying:
+        os.kill(os.getpid(), signal.SIGKILL)
 
 
 def pressure(rho: np.ndarray, case) -> np.ndarray:
@@ -170,6 +171,8 @@ class MPIIOWriter:
         dxpl.set_dxpl_mpio(h5py.h5fd.MPIO_COLLECTIVE)
         tmp = path.with_name(path.name + ".part")
         dying = _write_fault(self.rank, step)
+        # flushing an MPI-IO file is collective: every rank flushes if one is about to die
+        flush = comm.allreduce(dying, op=MPI.LOR)
         with h5py.File(tmp, "w", driver="mpio", comm=comm) as fh:
             # attributes and dataset creation are collective: every rank passes the same values
             _set_attrs(fh, attrs)
@@ -189,8 +192,8 @@ class MPIIOWriter:
                     mspace.select_none()
                     data = np.zeros(1, data.dtype)
                 ds.id.write(mspace, fspace, data, dxpl=dxpl)
-                if k == 0 and dying:
-                    _die_halfway(fh)
+                if k == 0 and flush:
+                    _die_halfway(fh, dying)
         comm.Barrier()  # every rank has closed the file before it is renamed
         size = 0
         if self.rank == 0:
@@ -249,7 +252,7 @@ class RunOutput:
             if restart:
                 # snapshots after the checkpoint belong to the abandoned stretch of the run; the
                 # restarted run writes them again
-                resume = _step_of(_checkpoint_files(self.run_dir)[-1])
+                resume = _step_of(_complete_checkpoints(self.run_dir)[-1])  # as load_checkpoint
                 stale = [p for p in _snapshot_files(self.run_dir) if _step_of(p) > resume]
             else:
                 stale = _snapshot_files(self.run_dir) + _checkpoint_files(self.run_dir)

@@ -7,7 +7,7 @@
 #     .venv-phdf5/bin/python -c 'import h5py; print(h5py.get_config().mpi)'   # True
 #
 # Never mix this with the MPICH wheel from PyPI (the 'mpich' extra): two MPI libraries in one
-# process crash at MPI_Init. The venv gets bin/mpiexec pointing at Debian's mpiexec.mpich so that
+# process crash at MPI_Init. The venv gets bin/mpiexec running Debian's mpiexec.mpich so that
 # the tests (tests/conftest.py) launch ranks with the MPI that mpi4py was built against.
 set -euo pipefail
 VENV=${1:?usage: $0 VENV_DIR}
@@ -37,10 +37,16 @@ PIP=("$VENV/bin/python" -m pip install --disable-pip-version-check -q)
 # h5py is built without build isolation so that it compiles against the mpi4py installed here,
 # which therefore has to come first; its build tools are installed by hand for the same reason
 "${PIP[@]}" --upgrade setuptools wheel "Cython>=3" numpy pkgconfig
+# these wrappers spend their time in MPI and HDF5, not in their own code: -O1 builds about three
+# times faster than the default -O3 (set CFLAGS to choose otherwise)
+export CFLAGS=${CFLAGS:--O1 -g0}
 MPICC="$MPICC" "${PIP[@]}" --no-binary=mpi4py --no-cache-dir mpi4py
 HDF5_MPI=ON CC="$MPICC" HDF5_PKGCONFIG_NAME="$HDF5_PC" \
     "${PIP[@]}" --no-binary=h5py --no-build-isolation --no-cache-dir h5py
-ln -sf "$MPIEXEC" "$VENV/bin/mpiexec"
+# a wrapper, not a symlink: hydra looks for its proxy beside the path it was started as
+rm -f "$VENV/bin/mpiexec"
+printf '#!/bin/sh\nexec %s "$@"\n' "$MPIEXEC" > "$VENV/bin/mpiexec"
+chmod +x "$VENV/bin/mpiexec"
 
 "$VENV/bin/python" - <<'PY'
 import h5py
