@@ -199,6 +199,10 @@ def main(argv=None) -> int:
                 f", {summary['fluid_particles_removed']} fluid particles removed; summary in "
                 f"{run_dir / 'summary.json'}")
     except RunError as exc:
+        if args.debug and rank == 0:
+            import traceback
+
+            traceback.print_exc()
         if rank == 0:
             sys.stderr.write(f"mpisph: error: {exc}; the last good state is checkpointed in {run_dir}\n")
         code = EXIT_RUNTIME
