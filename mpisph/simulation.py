@@ -22,6 +22,7 @@ from .sph import FLUID, PADDLE, WALL, compute_rates, shepard_density, state_is_b
 from .wavemaker import make_wavemaker
 
 RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")
+GAUGE_ROWS_PER_FLUSH = 250
 FAULT_ENV = "MPISPH_TEST_FAULT"  # test-only fault injection: "kind:rank:step"
 FAULT_KINDS = ("exception", "nan", "density", "escape", "sigterm", "sigkill", "hang",
                "sigkill_in_write")  # the last one is injected by output.py, halfway through a write
@@ -387,6 +388,8 @@ class Simulation:
             self.gauge_rows.append([self.t] + total[:ne].tolist() + total[xs.size:].tolist())
             if g.profile_x.size:
                 self.profile_rows.append([self.t] + total[ne:xs.size].tolist())
+            if len(self.gauge_rows) >= GAUGE_ROWS_PER_FLUSH:  # so a long run can be watched as it goes
+                self.flush_gauges()
         self.timers["gauges"] += time.perf_counter() - t0
 
     # -- run -------------------------------------------------------------------------------------
