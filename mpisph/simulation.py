@@ -549,6 +549,13 @@ class Simulation:
             tmp.write_text("".join(kept))
             os.replace(tmp, path)
 
+    def count_below_bed(self) -> int:
+        """Fluid particles that got through the bottom or the beach (SPHysics leaks some there)."""
+        f = self.fields
+        fluid = f["kind"] == FLUID
+        below = fluid & (f["z"] < self.domain.bed(f["x"]))
+        return int(self.decomp.sum([below.sum()])[0])
+
     def summary(self) -> dict:
         f = self.fields
         mass = float(self.decomp.sum([f["mass"].sum()])[0])
@@ -571,6 +578,7 @@ class Simulation:
             "particles": {"fluid": int(self.initial_counts[0]), "wall": int(self.initial_counts[1]),
                           "paddle": int(self.initial_counts[2]), "total": n},
             "fluid_particles_removed": self.removed,
+            "fluid_particles_below_bed": self.count_below_bed(),
             "particle_steps_per_s": n * steps / wall if wall > 0 else 0.0,
             "pair_interactions": pairs,
             "mass_start_kg_per_m": self.initial_mass,
