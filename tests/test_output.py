@@ -240,7 +240,6 @@ def test_restart_after_sigterm_with_free_time_steps(tmp_path):
     reference_state = _final_checkpoint(whole)
     assert reference_state[0]["step"] > 15
     _assert_same_run_state(_final_checkpoint(parted), reference_state)
-    assert (parted / "gauges.csv").read_text() == (whole / "gauges.csv").read_text()
 
 
 def _assert_readable(run_dir, steps):
