@@ -117,15 +117,15 @@ def make_lattice(ratio: float, support: float, jittered: bool, jitter: float = J
     with jitter below half a spacing every neighbour within the support is present.
     """
     dx = ratio
-    first = int(math.ceil(support / dx - 1e-12))
-    count = int(math.ceil(interior_side / dx - 1e-12)) + 1
+    first = math.ceil(support / dx - 1e-12)
+    count = math.ceil(interior_side / dx - 1e-12) + 1
     n = count + 2 * first
     idx = np.arange(n, dtype=np.float64) - first
     gx, gz = np.meshgrid(idx * dx, idx * dx, indexing="ij")
     x, z = gx.ravel().copy(), gz.ravel().copy()
     if jittered:
         # a fresh generator per dx/h, so a value does not depend on which other dx/h were asked for
-        rng = np.random.default_rng([seed, int(round(ratio * 1e6))])
+        rng = np.random.default_rng([seed, round(ratio * 1e6)])
         x += rng.uniform(-jitter * dx, jitter * dx, x.size)
         z += rng.uniform(-jitter * dx, jitter * dx, z.size)
     return x, z, n, first, count
@@ -142,7 +142,8 @@ def continuum_error(kernel, kh: float) -> float:
     (both by quadrature; numpy has no Bessel J0).
     """
     q = np.linspace(0.0, kernel.support, 4001)
-    t = (np.arange(256) + 0.5) * math.pi / 256  # midpoint rule: spectrally accurate for this periodic integrand
+    # the midpoint rule is spectrally accurate for this periodic integrand
+    t = (np.arange(256) + 0.5) * math.pi / 256
     j0 = np.cos(kh * q[:, None] * np.sin(t)[None, :]).mean(axis=1)
     return float(1.0 - np.trapezoid(kernel.w(q) * j0 * 2.0 * math.pi * q, q))
 
@@ -161,18 +162,21 @@ def measures(name: str, ratio: float, jittered: bool, jitter: float = JITTER, se
     f = np.sin(kx * xa) * np.cos(kz * za)
     dfx = kx * np.cos(kx * xa) * np.cos(kz * za)
     dfz = -kz * np.sin(kx * xa) * np.sin(kz * za)
-    rms = lambda v: float(np.sqrt(np.mean(v)))  # noqa: E731 - of squared quantities
-    grad_norm = rms(dfx**2 + dfz**2)
+    grad_norm = _rms(dfx**2 + dfz**2)
     m = out[:, 1:5] - np.array([1.0, 0.0, 0.0, 1.0])
     return {
-        "pu": rms((out[:, 0] - 1.0) ** 2),
-        "moment": rms(np.sum(m * m, axis=1)),
-        "gradsum": rms(out[:, 5] ** 2 + out[:, 6] ** 2),  # h = 1
-        "f": rms((out[:, 7] - f) ** 2) / rms(f**2),
-        "gradf": rms((out[:, 8] - dfx) ** 2 + (out[:, 9] - dfz) ** 2) / grad_norm,
-        "gradf_diff": rms((out[:, 10] - dfx) ** 2 + (out[:, 11] - dfz) ** 2) / grad_norm,
+        "pu": _rms((out[:, 0] - 1.0) ** 2),
+        "moment": _rms(np.sum(m * m, axis=1)),
+        "gradsum": _rms(out[:, 5] ** 2 + out[:, 6] ** 2),  # h = 1
+        "f": _rms((out[:, 7] - f) ** 2) / _rms(f**2),
+        "gradf": _rms((out[:, 8] - dfx) ** 2 + (out[:, 9] - dfz) ** 2) / grad_norm,
+        "gradf_diff": _rms((out[:, 10] - dfx) ** 2 + (out[:, 11] - dfz) ** 2) / grad_norm,
         "n_interior": int(inner.size),
     }
+
+
+def _rms(squares) -> float:
+    return float(np.sqrt(np.mean(squares)))
 
 
 def ratios(points: int) -> np.ndarray:
@@ -236,7 +240,7 @@ def plot(rows, path: Path, jitter: float) -> None:
         ax.set_xlabel("dx / h")
     for ax in axes[:, 0]:
         ax.set_ylabel("RMS error over interior particles")
-    ymin, ymax = axes[0, 0].get_ylim()
+    ymax = axes[0, 0].get_ylim()[1]
     for r in PAPER_RATIOS:
         axes[0, 0].text(r, ymax, f" {r}", rotation=90, va="top", ha="right", fontsize=8, color="0.3")
     fig.legend(loc="lower center", ncol=4, fontsize=9, frameon=False)

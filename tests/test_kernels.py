@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parent.parent
 NAMES = list(KERNELS)
 SWEEP = ROOT / "tools" / "flume_sweep.py"
 sys.path.insert(0, str(SWEEP.parent))
-import flume_sweep  # noqa: E402
+import flume_sweep
 
 
 def _gauss_legendre_2d_integral(kernel, nodes=20):
@@ -106,7 +106,9 @@ def test_gradient_is_antisymmetric_and_the_gradient_of_w(name, rx, rz, h):
         return rab * k.g(np.array([np.linalg.norm(rab) / h]))[0] / h**4
 
     assert np.array_equal(grad_a(r), -grad_a(-r))  # grad_a W_ab = -grad_b W_ba, exactly
-    big_w = lambda v: k.w(np.array([np.linalg.norm(v) / h]))[0] / h**2  # noqa: E731
+    def big_w(v):
+        return k.w(np.array([np.linalg.norm(v) / h]))[0] / h**2
+
     eps = 1e-6 * h
     numeric = np.array([(big_w(r + eps * e) - big_w(r - eps * e)) / (2 * eps) for e in np.eye(2)])
     # relative to the largest |grad W| ~ 1/h^3: the same difference-quotient errors as above
@@ -151,7 +153,9 @@ def direct_measures(name, ratio, jittered):
     f = np.sin(kx * xa) * np.cos(kz * za)
     fx = kx * np.cos(kx * xa) * np.cos(kz * za)
     fz = -kz * np.sin(kx * xa) * np.sin(kz * za)
-    rms = lambda v: math.sqrt(np.mean(v))  # noqa: E731
+    def rms(squares):
+        return math.sqrt(np.mean(squares))
+
     gn = rms(fx**2 + fz**2)
     return {
         "n_interior": inner.size,
@@ -221,8 +225,14 @@ def test_continuum_error_against_the_moment_series(name):
     assert merit.continuum_error(k, kh) == pytest.approx(1 - series, abs=1e-7)
 
 
+def _read_csv(path):
+    with open(path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
 def _run(args, timeout=120):
-    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout, cwd=ROOT)
+    return subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=timeout, cwd=ROOT,
+                          check=False)
 
 
 def test_merit_command_writes_csv_and_png(tmp_path):
@@ -230,7 +240,7 @@ def test_merit_command_writes_csv_and_png(tmp_path):
     res = _run(["-m", "mpisph.kernels", "merit", "--out", str(out), "--kernels", "cubic_spline",
                 "--points", "2"])
     assert res.returncode == 0, res.stderr
-    rows = list(csv.DictReader(open(out / "kernel_merit.csv")))
+    rows = _read_csv(out / "kernel_merit.csv")
     # 2 evenly spaced values (0.4, 1.6) and the paper's two, on both lattices
     assert len(rows) == 8
     assert {float(r["dx_over_h"]) for r in rows} == {0.4, 0.7213, 1.0377, 1.6}
@@ -283,10 +293,10 @@ def test_sweep_tiny_runs(tmp_path):
     out = tmp_path / "sweep"
     res = _run([str(SWEEP), "--tiny", "--out", str(out)], timeout=290)
     assert res.returncode == 0, res.stderr[-2000:]
-    stats = list(csv.DictReader(open(out / "sweep_stats.csv")))
+    stats = _read_csv(out / "sweep_stats.csv")
     runs = {(s["kernel"], float(s["dx_over_h"])) for s in stats}
     assert runs == {(k, r) for k in ("cubic_spline", "wendland_c2") for r in flume_sweep.TINY["ratios"]}
-    errors = list(csv.DictReader(open(out / "sweep_errors.csv")))
+    errors = _read_csv(out / "sweep_errors.csv")
     finest = [e for e in errors if float(e["dx_over_h"]) == min(flume_sweep.TINY["ratios"])]
     assert finest and all(float(e["std_rel_error"]) == 0.0 for e in finest if e["std_rel_error"] != "nan")
     assert (out / "sweep_errors.png").is_file()

@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parent.parent
 if str(ROOT) not in sys.path:  # a checkout that was not pip-installed
     sys.path.insert(0, str(ROOT))
 
-from mpisph.errors import EXIT_INPUT, EXIT_RUNTIME, CaseError  # noqa: E402
+from mpisph.errors import EXIT_INPUT, EXIT_RUNTIME, CaseError
 
 DEFAULT_CASE = ROOT / "run" / "depadova_test1.toml"
 KERNELS = ("cubic_spline", "wendland_c2")
@@ -96,7 +96,7 @@ def launch(case_path: Path, sets, run_dir: Path, ranks: int, timeout: float | No
         raise CaseError("mpiexec not found; install MPI (tools/dev.py does) or use --ranks 1")
     print("+ " + " ".join(cmd), flush=True)
     try:
-        return subprocess.run(cmd, timeout=timeout).returncode
+        return subprocess.run(cmd, check=False, timeout=timeout).returncode
     except subprocess.TimeoutExpired:
         print(f"flume_sweep: {run_dir.name} did not finish in {timeout:.0f} s", file=sys.stderr)
         return EXIT_RUNTIME
@@ -111,7 +111,7 @@ def _moments(t, eta, period: float, periods: int):
     """
     import numpy as np
 
-    n = min(periods, int(math.floor((t[-1] - t[0]) / period + 1e-9)))
+    n = min(periods, math.floor((t[-1] - t[0]) / period + 1e-9))
     t0 = t[-1] - n * period if n > 0 else t[0]
     # with whole periods, leave out the sample at the window's start: it repeats the phase of the last
     keep = (t > t0 + 1e-9) if n > 0 else np.ones(t.size, bool)
@@ -254,7 +254,8 @@ def make_parser():
     p.add_argument("--ratios", nargs="+", type=float, metavar="DX/H",
                    help=f"dx/h values (default {' '.join(map(str, RATIOS))})")
     p.add_argument("--periods", type=int, default=PERIODS,
-                   help=f"whole wave periods at the end of each record for the statistics (default {PERIODS})")
+                   help=f"whole wave periods at the end of the record for a gauge where mpisph.analysis "
+                        f"finds no steady window (default {PERIODS})")
     p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
                    help="extra case override for every run (repeatable)")
     p.add_argument("--timeout", type=float, help="seconds allowed per run (default: none; 240 with --tiny)")
@@ -275,7 +276,8 @@ def _check(args):
         raise CaseError("give at least two --ratios: errors are taken against the smallest")
     bad = [r for r in args.ratios if not 0.25 <= r <= 2.0]
     if bad:
-        raise CaseError(f"--ratios {bad[0]} is outside 0.25..2; dx/h is the spacing over the smoothing length")
+        raise CaseError(f"--ratios {bad[0]} is outside 0.25..2; give dx/h, the spacing over the smoothing "
+                        f"length")
     for k in args.kernels:
         if k not in ALL_KERNELS:
             raise CaseError(f"unknown kernel '{k}'; choose from {', '.join(ALL_KERNELS)}")
@@ -325,8 +327,9 @@ def main(argv=None) -> int:
                 f"{'the whole record' if stats[0]['periods'] == 0 else str(stats[0]['periods']) + ' periods'}"
                 f"{' (--tiny: plumbing only)' if args.tiny else ''}")
         plot(errors, out / "sweep_errors.png", note)
-    print(f"flume_sweep: {len(runs) - len(failed)} of {len(runs)} runs; statistics in {out / 'sweep_stats.csv'}, "
-          f"errors in {out / 'sweep_errors.csv'}" + (f", figure {out / 'sweep_errors.png'}" if errors else ""))
+    figure = f", figure {out / 'sweep_errors.png'}" if errors else ""
+    print(f"flume_sweep: {len(runs) - len(failed)} of {len(runs)} runs; statistics in "
+          f"{out / 'sweep_stats.csv'}, errors in {out / 'sweep_errors.csv'}{figure}")
     if failed:
         sys.stderr.write(f"mpisph: error: runs failed: {', '.join(failed)}; see their output above\n")
         return EXIT_RUNTIME
