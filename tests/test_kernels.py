@@ -2,6 +2,7 @@
 here) and the flume dx/h sweep (its --tiny variant end to end)."""
 
 import csv
+import importlib.util
 import math
 import subprocess
 import sys
@@ -19,8 +20,10 @@ from mpisph.kernels import KERNELS
 ROOT = Path(__file__).resolve().parent.parent
 NAMES = list(KERNELS)
 SWEEP = ROOT / "tools" / "flume_sweep.py"
-sys.path.insert(0, str(SWEEP.parent))
-import flume_sweep
+# tools/ is not a package; load the script as a module without putting tools/ on sys.path
+_spec = importlib.util.spec_from_file_location("flume_sweep", SWEEP)
+flume_sweep = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(flume_sweep)
 
 
 def _gauss_legendre_2d_integral(kernel, nodes=20):
@@ -294,6 +297,8 @@ def test_sweep_tiny_runs(tmp_path):
     res = _run([str(SWEEP), "--tiny", "--out", str(out)], timeout=290)
     assert res.returncode == 0, res.stderr[-2000:]
     stats = _read_csv(out / "sweep_stats.csv")
+    # 0.6 s is less than one 2 s period: no gauge has a steady window, so all use the whole record
+    assert {(s["method"], s["steady"]) for s in stats} == {("whole record", "no")}
     runs = {(s["kernel"], float(s["dx_over_h"])) for s in stats}
     assert runs == {(k, r) for k in ("cubic_spline", "wendland_c2") for r in flume_sweep.TINY["ratios"]}
     errors = _read_csv(out / "sweep_errors.csv")
