@@ -292,6 +292,18 @@ def test_sweep_bad_input(tmp_path, args):
 
 @pytest.mark.skipif(not (ROOT / "run" / "depadova_test1.toml").exists(), reason="flume case not written yet")
 @pytest.mark.timeout(300)
+def test_sweep_reports_failed_runs(tmp_path):
+    # a time-step floor above the first step's dt makes every run stop at step 0 with exit 3
+    res = _run([str(SWEEP), "--tiny", "--kernels", "cubic_spline", "--set", "integrator.dt_min=0.0009",
+                "--out", str(tmp_path / "s")], timeout=290)
+    assert res.returncode == 3
+    last = res.stderr.strip().splitlines()[-1]
+    assert last.startswith("mpisph: error: runs failed: cubic_spline_dxh0.7213 (exit 3)"), res.stderr
+    assert not (tmp_path / "s" / "sweep_stats.csv").exists()
+
+
+@pytest.mark.skipif(not (ROOT / "run" / "depadova_test1.toml").exists(), reason="flume case not written yet")
+@pytest.mark.timeout(300)
 def test_sweep_tiny_runs(tmp_path):
     out = tmp_path / "sweep"
     res = _run([str(SWEEP), "--tiny", "--out", str(out)], timeout=290)

@@ -327,9 +327,10 @@ def main(argv=None) -> int:
                 f"{'the whole record' if stats[0]['periods'] == 0 else str(stats[0]['periods']) + ' periods'}"
                 f"{' (--tiny: plumbing only)' if args.tiny else ''}")
         plot(errors, out / "sweep_errors.png", note)
-    figure = f", figure {out / 'sweep_errors.png'}" if errors else ""
-    print(f"flume_sweep: {len(runs) - len(failed)} of {len(runs)} runs; statistics in "
-          f"{out / 'sweep_stats.csv'}, errors in {out / 'sweep_errors.csv'}{figure}")
+    if stats:
+        figure = f", figure {out / 'sweep_errors.png'}" if errors else ""
+        print(f"flume_sweep: {len(runs) - len(failed)} of {len(runs)} runs; statistics in "
+              f"{out / 'sweep_stats.csv'}, errors in {out / 'sweep_errors.csv'}{figure}")
     if failed:
         sys.stderr.write(f"mpisph: error: runs failed: {', '.join(failed)}; see their output above\n")
         return EXIT_RUNTIME
