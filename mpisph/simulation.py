@@ -93,6 +93,12 @@ class StopFlag:
             signal.signal(s, self._handler)
 
     def _handler(self, signum, frame):
+        if self.signum:
+            # a second signal: the clean stop is not coming (a rank hangs), so die now and let
+            # mpiexec end the others
+            os.write(2, f"mpisph: signal {signum} again: ending at once, without a checkpoint\n".encode())
+            signal.signal(signum, signal.SIG_DFL)
+            os.kill(os.getpid(), signum)
         self.signum = signum
 
 

@@ -271,3 +271,36 @@ def test_a_hanging_rank_is_ended_by_the_watchdog(case_file, tmp_path):
     for line in lines:
         assert re.search(r"no step finished for \d+ s \(after step 3, t = 0.001391 s\): a rank hangs", line), line
     assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
+
+
+@pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="finds the rank processes through /proc")
+@pytest.mark.timeout(300)
+def test_a_second_signal_ends_a_run_that_cannot_stop_cleanly(case_file, tmp_path):
+    """Rank 1 hangs at step 8 and the watchdog is off: the first SIGTERM cannot be acted on (the clean stop
+    needs every rank at the next step), the second one ends the rank at once and mpiexec the rest."""
+    out = tmp_path / "run"
+    cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "mpisph", str(case_file), "--out", str(out), "--quiet",
+           "--set", "run.stall_timeout=0"]
+    env = dict(os.environ, MPISPH_TEST_FAULT="hang:1:8")
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        pids = _rank_pids(out)
+        deadline = time.monotonic() + 60
+        while not list((out / "checkpoints").glob("ckpt_*.h5")):  # the one at step 5
+            assert time.monotonic() < deadline and proc.poll() is None, "the run did not start stepping"
+            time.sleep(0.1)
+        time.sleep(1.0)  # past step 8 (milliseconds away): rank 1 sleeps, rank 0 waits for it
+        os.kill(pids[1], signal.SIGTERM)
+        with pytest.raises(subprocess.TimeoutExpired):
+            proc.communicate(timeout=3)
+        sent = time.monotonic()
+        os.kill(pids[1], signal.SIGTERM)
+        _, err = proc.communicate(timeout=TIMEOUT_S)
+        took = time.monotonic() - sent
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode not in (0, 128 + signal.SIGTERM), err
+    assert "mpisph: signal 15 again: ending at once, without a checkpoint" in err
+    assert took < FAULT_TO_END_BOUND_S
