@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import time
 from pathlib import Path
@@ -231,4 +232,8 @@ def entry() -> None:
             sys.stderr.write("mpisph: interrupted before the run started\n")
             sys.stderr.flush()
             mpi.COMM_WORLD.Abort(code)
+    # done: a repeated signal during shutdown (a batch system's SIGTERM comes directly and again
+    # through mpiexec) must not turn exit 128 + signal into death by that signal
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, signal.SIG_IGN)
     sys.exit(code)

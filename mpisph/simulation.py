@@ -92,14 +92,21 @@ class StopFlag:
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, self._handler)
 
+    # A batch system's SIGTERM reaches each rank directly and again through mpiexec, moments apart:
+    # a repeat within this window is that duplicate, not a second request
+    REPEAT_WINDOW_S = 2.0
+
     def _handler(self, signum, frame):
         if self.signum:
+            if time.monotonic() - self._first < self.REPEAT_WINDOW_S:
+                return
             # a second signal: the clean stop is not coming (a rank hangs), so die now and let
             # mpiexec end the others
             os.write(2, f"mpisph: signal {signum} again: ending at once, without a checkpoint\n".encode())
             signal.signal(signum, signal.SIG_DFL)
             os.kill(os.getpid(), signum)
         self.signum = signum
+        self._first = time.monotonic()
 
 
 class Watchdog:

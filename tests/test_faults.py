@@ -212,7 +212,8 @@ def _rank_pids(out: Path, timeout=60.0) -> dict:
 @pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="finds the rank processes through /proc")
 @pytest.mark.timeout(300)
 def test_sigint_sent_to_one_rank_stops_both(case_file, tmp_path):
-    """A real signal from outside to rank 1 only, in the middle of a long run."""
+    """A real signal from outside to rank 1 only, in the middle of a long run, twice in a row as a
+    batch system's SIGTERM arrives (directly and through mpiexec): still one clean stop."""
     out = tmp_path / "run"
     cmd = [MPIEXEC, "-n", "2", sys.executable, "-m", "mpisph", str(case_file), "--out", str(out), "--quiet",
            "--t-end", "100"]
@@ -224,6 +225,8 @@ def test_sigint_sent_to_one_rank_stops_both(case_file, tmp_path):
             assert time.monotonic() < deadline and proc.poll() is None, "the run did not start stepping"
             time.sleep(0.1)
         sent = time.monotonic()
+        os.kill(pids[1], signal.SIGINT)
+        time.sleep(0.05)
         os.kill(pids[1], signal.SIGINT)
         _, err = proc.communicate(timeout=TIMEOUT_S)
         took = time.monotonic() - sent
