@@ -307,3 +307,35 @@ def test_a_second_signal_ends_a_run_that_cannot_stop_cleanly(case_file, tmp_path
     assert proc.returncode not in (0, 128 + signal.SIGTERM), err
     assert "mpisph: signal 15 again: ending at once, without a checkpoint" in err
     assert took < FAULT_TO_END_BOUND_S
+
+
+# A tank 4 dx long with h = 4 dx: the wall particles' kernels overlap the whole of its 8 fluid
+# particles, and the boundary forces throw every one of them out over the walls by t = 0.4 s.
+SPITTING_TANK = {
+    "case": {"name": "spitting"},
+    "geometry": {"kind": "tank", "length": 0.08, "height": 0.1, "water_depth": 0.04},
+    "particles": {"dx": 0.02, "h_over_dx": 4.0},
+    "run": {"t_end": 0.4, "progress_interval": 0.0},
+}
+
+
+@pytest.mark.timeout(300)
+def test_a_case_that_throws_its_fluid_out(tmp_path):
+    case = tmp_path / "spitting.toml"
+    case.write_text(dumps_toml(SPITTING_TANK))
+    summaries = []
+    for ranks in (1, 2):
+        out = tmp_path / f"tolerated_{ranks}"
+        proc = _run([case, "--out", out, "--quiet", "--set", "run.max_lost_fraction=1.0"], ranks=ranks)
+        assert proc.returncode == 0, proc.stdout + proc.stderr
+        summary = json.loads((out / "summary.json").read_text())
+        assert summary["particles"]["fluid"] == 8 and summary["fluid_particles_removed"] == 8
+        assert summary["mass_end_kg_per_m"] == pytest.approx(summary["mass_start_kg_per_m"] - 8 * 1000.0 * 0.02 ** 2)
+        summaries.append(summary)
+    assert summaries[0]["steps"] == summaries[1]["steps"]
+    out = tmp_path / "stopped"
+    proc = _run([case, "--out", out, "--quiet"])
+    assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
+    (line,) = proc.stderr.splitlines()
+    assert re.match(r"mpisph: error: \d fluid particles \(\d+\.\d\d%\) left the domain by step \d+, t = ", line), line
+    assert _final_state(out)[0]["step"] < summaries[0]["steps"]
