@@ -451,3 +451,16 @@ def test_command_line_runs_or_refuses(tmp_path_factory, example):
     else:
         assert len(proc.stderr.splitlines()) == 1 and proc.stderr.startswith("mpisph: error: ")
         assert not out.exists()
+
+
+@pytest.mark.mpi
+@pytest.mark.timeout(200)
+@pytest.mark.parametrize("case_id", ["misspelled-key", "gauge-outside-flume"])
+def test_two_ranks_refuse_with_one_line_from_rank_0(tmp_path, case_id):
+    """Every rank checks, the ranks agree, and only rank 0 speaks."""
+    text, extra, fragment = next(c[1:] for c in BAD_CASES if c[0] == case_id)
+    case = tmp_path / "case.toml"
+    case.write_text(text)
+    proc = run_mpisph([case, "--out", tmp_path / "out", "--quiet", *extra], ranks=2, timeout=150)
+    _assert_refused(proc, fragment)
+    assert not (tmp_path / "out").exists()
