@@ -300,8 +300,9 @@ def resolve(raw: dict, where: str = "case", source: str = "") -> Case:
             raise CaseError(f"'{section}' in {where} must be a table [{section}], not a value")
         for key in body:
             if key not in SCHEMA[section]:
-                raise CaseError(f"unknown key {section + '.' + key!r} in {where}{_suggest(key, SCHEMA[section])}; "
-                                f"see docs/case-reference.md")
+                name = f"{section}.{key}"
+                raise CaseError(f"unknown key {name!r} in {where}{_suggest(key, SCHEMA[section])}; "
+                                f"see docs/case-reference.md or python -m mpisph --case-reference")
     sections = {}
     for section, keys in SCHEMA.items():
         body = raw.get(section, {})
@@ -352,16 +353,17 @@ def check_consistency(case: Case) -> None:
     if case.integrator.dt_min >= case.integrator.dt_max:
         raise CaseError("integrator.dt_min must be below integrator.dt_max")
     if not case.c0 ** 2 > 0:  # squared: a c0 of 1e-200 underflows to 0 in the equation of state
-        raise CaseError(f"the speed of sound c0 = {case.c0:g} m/s is zero or vanishingly small (physics.c0, or "
-                        f"physics.gravity for coefsound); set physics.c0")
+        raise CaseError(f"the speed of sound c0 = {case.c0:g} m/s is zero or vanishingly small "
+                        f"(physics.c0, or physics.gravity for coefsound); set physics.c0")
     # the still water at rest starts denser at the bottom (Tait, hydrostatic); a band narrower than
     # that would stop the run at step 0 with a message about instability
     deepest = fluid_layers - min([0.0] + list(g.bottom_z) if g.kind == "flume" else [0.0])
     ph = case.physics
     start = (1.0 + ph.gamma * ph.gravity * deepest / case.c0 ** 2) ** (1.0 / ph.gamma) - 1.0
     if start >= ph.density_band:
-        raise CaseError(f"physics.density_band = {ph.density_band:g} is narrower than the hydrostatic density "
-                        f"range of the water at rest ({start:.3g}); widen the band or raise physics.coefsound")
+        raise CaseError(f"physics.density_band = {ph.density_band:g} is narrower than the hydrostatic "
+                        f"density range of the water at rest ({start:.3g}); widen the band or raise "
+                        f"physics.coefsound")
     width = g.column_width if g.kind == "dam_break" else g.length
     # (width / dx) * (depth / dx), not / dx**2, which underflows to 0 for a tiny dx
     estimate = (width / p.dx) * (fluid_layers / p.dx) + 4 * (g.length + 2 * g.height) / p.dx
@@ -369,8 +371,8 @@ def check_consistency(case: Case) -> None:
         raise CaseError(f"the case would hold about {estimate:.2g} particles, more than {MAX_PARTICLES:.0e}; "
                         f"increase particles.dx or shrink the geometry")
     if 0 < case.gauges.profile_spacing < p.dx:  # finer than the particles measures nothing new
-        raise CaseError(f"gauges.profile_spacing = {case.gauges.profile_spacing:g} m is finer than particles.dx; "
-                        f"use at least {p.dx:g} m, or 0 to turn the profile off")
+        raise CaseError(f"gauges.profile_spacing = {case.gauges.profile_spacing:g} m is finer than "
+                        f"particles.dx; use at least {p.dx:g} m, or 0 to turn the profile off")
     if case.wavemaker.kind == "piston":
         from .wavemaker import piston_stroke
 

@@ -479,8 +479,8 @@ class Simulation:
 
     def _stalled(self, seconds: float):
         """Called by the watchdog thread: end every rank, naming where the run stood."""
-        self.decomp.abort(f"no step finished for {seconds:.0f} s (after step {self.step_count}, t = {self.t:.6f} s):"
-                          f" a rank hangs or a step is slower than run.stall_timeout = "
+        self.decomp.abort(f"no step finished for {seconds:.0f} s (after step {self.step_count}, "
+                          f"t = {self.t:.6f} s): a rank hangs or a step is slower than run.stall_timeout = "
                           f"{self.case.run.stall_timeout:g} s; raise it if the steps really are that slow")
 
     def _snapshot(self):

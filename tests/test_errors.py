@@ -89,7 +89,8 @@ BAD_CASES = [
      "increase strictly"),
     ("bottom-above-walls", case_with(FLUME, **{"geometry.bottom_z": [0.0, 0.0, 0.5]}), [],
      "raise the walls or shorten the flume"),
-    ("no-fluid", case_with(FLUME, **{"geometry.bottom_z": [0.13, 0.13, 0.2]}), [], "leaves no fluid particle"),
+    ("no-fluid", case_with(FLUME, **{"geometry.bottom_z": [0.13, 0.13, 0.2]}), [],
+     "leaves no fluid particle"),
     ("gauge-outside-flume", case_with(FLUME, **{"gauges.elevation_x": [5.0]}), [], "lies outside the flume"),
     ("gauge-section-outside", case_with(FLUME, **{"gauges.elevation_sections": [101.0]}), [],
      "gauge 'section 101' at x = -0.440 m lies outside the flume"),
@@ -170,11 +171,16 @@ def test_the_table_is_long_enough_and_every_base_is_valid():
     load_case(text=case_with(FLUME))
 
 
+def _write(path, data: bytes):
+    path.write_bytes(data)
+    return path
+
+
 @pytest.mark.timeout(120)
 @pytest.mark.parametrize("make, fragment", [
     (lambda d: d / "missing.toml", "does not exist"),
     (lambda d: d, "is a directory"),
-    (lambda d: (d / "latin1.toml").write_bytes(b"[case]\nname = '\xe9'\n") and d / "latin1.toml", "cannot be read"),
+    (lambda d: _write(d / "latin1.toml", b"[case]\nname = '\xe9'\n"), "cannot be read"),
 ], ids=["missing", "directory", "not-utf8"])
 def test_unreadable_case_file(tmp_path, capfd, make, fragment):
     path = make(tmp_path)

@@ -96,7 +96,8 @@ def test_exception_on_rank_1_aborts_both_ranks(case_file, tmp_path):
     # Decomposition.abort -> MPI_Abort(3): MPICH's mpiexec reports the abort code as its exit code
     assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
     lines = _error_lines(proc)
-    expected = "mpisph: error: [rank 1/2] RuntimeError: injected test fault at step 3 (step 3, t = 0.001391 s)"
+    expected = ("mpisph: error: [rank 1/2] RuntimeError: injected test fault at step 3 "
+                "(step 3, t = 0.001391 s)")
     assert lines == [expected], proc.stderr
     assert "Traceback" not in proc.stderr
     assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
@@ -112,8 +113,8 @@ def test_bad_state_stops_both_ranks_with_the_last_good_state(case_file, uninterr
     out = tmp_path / "run"
     proc = _run([case_file, "--out", out, "--quiet"], env={"MPISPH_TEST_FAULT": f"{kind}:{rank}:3"})
     assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
-    expected = (f"mpisph: error: {cause}; the run is unstable: lower integrator.cfl or raise physics.coefsound; "
-                f"the last good state is checkpointed in {out}")
+    expected = (f"mpisph: error: {cause}; the run is unstable: lower integrator.cfl or raise "
+                f"physics.coefsound; the last good state is checkpointed in {out}")
     assert proc.stderr.splitlines() == [expected]
     assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
     # the value was spoiled at the end of step 3; the last state that passed the check is step 2's
@@ -151,7 +152,8 @@ def test_particles_thrown_out_are_removed_and_counted(case_file, uninterrupted, 
     fluid = summary["particles"]["fluid"]
     assert 0 < removed < fluid
     fluid_mass = 1000.0 * 0.02 ** 2
-    assert summary["mass_end_kg_per_m"] == pytest.approx(summary["mass_start_kg_per_m"] - removed * fluid_mass)
+    mass = summary["mass_start_kg_per_m"] - removed * fluid_mass
+    assert summary["mass_end_kg_per_m"] == pytest.approx(mass)
     _, fields = _final_state(out)
     assert int(np.sum(fields["kind"] == 0)) == fluid - removed
     whole = json.loads((uninterrupted / "summary.json").read_text())
@@ -198,7 +200,8 @@ def _rank_pids(out: Path, timeout=60.0) -> dict:
                 cmd = (proc_dir / "cmdline").read_bytes().split(b"\0")
                 if b"mpisph" not in cmd or str(out).encode() not in cmd:
                     continue
-                env = dict(v.split(b"=", 1) for v in (proc_dir / "environ").read_bytes().split(b"\0") if b"=" in v)
+                items = (proc_dir / "environ").read_bytes().split(b"\0")
+                env = dict(v.split(b"=", 1) for v in items if b"=" in v)
                 if b"PMI_RANK" in env:
                     found[int(env[b"PMI_RANK"])] = int(proc_dir.name)
             except (OSError, ValueError):
@@ -272,7 +275,8 @@ def test_a_hanging_rank_is_ended_by_the_watchdog(case_file, tmp_path):
     assert lines, proc.stderr
     # every rank's watchdog may fire before MPI_Abort lands; each names the same place
     for line in lines:
-        assert re.search(r"no step finished for \d+ s \(after step 3, t = 0.001391 s\): a rank hangs", line), line
+        pattern = r"no step finished for \d+ s \(after step 3, t = 0.001391 s\): a rank hangs"
+        assert re.search(pattern, line), line
     assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
 
 
@@ -330,12 +334,14 @@ def test_a_case_that_throws_its_fluid_out(tmp_path):
         assert proc.returncode == 0, proc.stdout + proc.stderr
         summary = json.loads((out / "summary.json").read_text())
         assert summary["particles"]["fluid"] == 8 and summary["fluid_particles_removed"] == 8
-        assert summary["mass_end_kg_per_m"] == pytest.approx(summary["mass_start_kg_per_m"] - 8 * 1000.0 * 0.02 ** 2)
+        mass = summary["mass_start_kg_per_m"] - 8 * 1000.0 * 0.02 ** 2  # all 8, rho0 dx^2 each
+        assert summary["mass_end_kg_per_m"] == pytest.approx(mass)
         summaries.append(summary)
     assert summaries[0]["steps"] == summaries[1]["steps"]
     out = tmp_path / "stopped"
     proc = _run([case, "--out", out, "--quiet"])
     assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
     (line,) = proc.stderr.splitlines()
-    assert re.match(r"mpisph: error: \d fluid particles \(\d+\.\d\d%\) left the domain by step \d+, t = ", line), line
+    pattern = r"mpisph: error: \d fluid particles \(\d+\.\d\d%\) left the domain by step \d+, t = "
+    assert re.match(pattern, line), line
     assert _final_state(out)[0]["step"] < summaries[0]["steps"]
