@@ -1,9 +1,11 @@
-"""The error contract.
+"""The error contract (docs/errors.md has the whole table and what a user should do).
 
 CaseError: a problem with the input, found before any heavy work; one line, exit code 2.
 RunError: the run failed while computing (NaN, density out of band, time step collapse, lost
-particles, a failed rank); one line naming rank, step and time, exit code 3.
+particles); one line naming rank, step and time, exit code 3, the last good state checkpointed.
 Interrupted: SIGINT or SIGTERM; a checkpoint was written, exit code 130 or 143.
+Any other exception, or a rank that hangs past run.stall_timeout: Decomposition.abort, whose
+MPI_Abort(3) MPICH's mpiexec reports as exit code 3.
 """
 
 EXIT_INPUT = 2
