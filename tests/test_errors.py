@@ -2,8 +2,10 @@
 
 Every refusal exits 2 with exactly one line on stderr, 'mpisph: error: <problem>; <fix>', no
 traceback, no run directory created and an existing one left byte for byte as it was. The table
-runs the real command line; the property-based tests below drive config.load_case in-process (and
-a few cases through the command line) with mutated case files and --set overrides.
+goes through cli.main in-process (milliseconds each) and one bad case of each origin also through
+a real `python -m mpisph` process; the property-based tests below drive config.load_case and the
+Simulation set-up in-process, and a few cases through the command line, with mutated case files
+and --set overrides.
 """
 
 import math
