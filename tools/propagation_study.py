@@ -25,25 +25,30 @@ ROOT = Path(__file__).resolve().parent.parent
 CASE = ROOT / "run" / "depadova_test1.toml"
 DX_OVER_H = 0.022 / 0.0305
 
-# one lever at a time, each built on the one before where marked "+"
+# Every variant states all of its settings on top of the Test 1 case file, so the table does not
+# change meaning when the case file does. PAPER holds what the paper states plus SPHysics' choices
+# for what it leaves open (the paper's code family); CHOSEN is mpisph's choice for Test 1.
+PAPER = ["integrator.scheme=\"predictor_corrector\"", "physics.shepard_interval=30",
+         "physics.boundary_viscosity_factor=1", "physics.delta=0", "physics.xsph=0",
+         "wavemaker.ramp_periods=2", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\""]
+CHOSEN = ["integrator.scheme=\"symplectic\"", "physics.shepard_interval=0",
+          "physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.xsph=0",
+          "wavemaker.ramp_periods=1", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\""]
 VARIANTS = {
-    "sphysics_like": ["physics.xsph=0.5", "wavemaker.ramp_periods=0"],
-    "paper_case": [],
-    "no_boundary_viscosity": ["physics.boundary_viscosity_factor=0"],
-    "+delta_sph": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1"],
-    "+no_shepard": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0"],
-    "+symplectic": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0",
-                    "integrator.scheme=\"symplectic\""],
-    "+wendland": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0",
-                  "integrator.scheme=\"symplectic\"", "particles.kernel=\"wendland_c2\""],
-    "alpha_0.01": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.shepard_interval=0",
-                   "integrator.scheme=\"symplectic\"", "physics.alpha=0.01"],
-    "alpha_0.01_wendland": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1",
-                            "physics.shepard_interval=0", "integrator.scheme=\"symplectic\"",
-                            "physics.alpha=0.01", "particles.kernel=\"wendland_c2\""],
-    "boundary_viscosity_x2": ["physics.boundary_viscosity_factor=2"],
-    "coefsound_15": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.coefsound=15"],
-    "no_ramp": ["physics.boundary_viscosity_factor=0", "physics.delta=0.1", "wavemaker.ramp_periods=0"],
+    "sphysics_like": PAPER + ["physics.xsph=0.5", "wavemaker.ramp_periods=0"],
+    "paper_case": PAPER,
+    "no_boundary_viscosity": PAPER + ["physics.boundary_viscosity_factor=0"],
+    "boundary_viscosity_x2": PAPER + ["physics.boundary_viscosity_factor=2"],
+    "delta_sph": PAPER + ["physics.delta=0.1"],
+    "no_shepard": PAPER + ["physics.shepard_interval=0"],
+    "symplectic": PAPER + ["integrator.scheme=\"symplectic\""],
+    "wendland": PAPER + ["particles.kernel=\"wendland_c2\""],
+    "coefsound_15": PAPER + ["physics.coefsound=15"],
+    "no_ramp": PAPER + ["wavemaker.ramp_periods=0"],
+    "chosen": CHOSEN,
+    "chosen_wendland": CHOSEN + ["particles.kernel=\"wendland_c2\""],
+    "recommended": CHOSEN + ["physics.alpha=0.01"],
+    "recommended_dx_h_1.0377": CHOSEN + ["physics.alpha=0.01", "particles.h_over_dx=0.9637"],
 }
 
 REFERENCE_X = 10.06
@@ -55,9 +60,12 @@ def run_variant(name, sets, args, out: Path):
     if (run_dir / "summary.json").is_file():
         return run_dir
     dx = args.dx
+    explicit_h = [s for s in sets if s.startswith("particles.h_over_dx=")]
+    h = dx * float(explicit_h[0].split("=")[1]) if explicit_h else dx / DX_OVER_H
     cmd = [sys.executable, "-m", "mpisph", str(CASE), "--out", str(run_dir), "--quiet", "--overwrite",
-           "--t-end", str(args.t_end), "--set", f"particles.dx={dx}", "--set", f"particles.h={dx / DX_OVER_H}",
+           "--t-end", str(args.t_end), "--set", f"particles.dx={dx}", "--set", f"particles.h={h}",
            "--set", "case.name=\"study\""]
+    sets = [s for s in sets if not s.startswith("particles.h_over_dx=")]
     for s in sets:
         cmd += ["--set", s]
     if args.ranks > 1:
