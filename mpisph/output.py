@@ -181,8 +181,10 @@ class MPIIOWriter:
                 ds = datasets[name]
                 fspace = ds.id.get_space()
                 data = mine[name]
-                # a rank with nothing to write still takes part in the collective call, with an
-                # empty selection: h5py's own ds[a:b] = ... skips empty writes and would hang it
+                # exactly one collective write per rank and dataset, even from a rank with nothing
+                # to write (an empty selection): a collective call that one rank leaves out hangs
+                # the others, so this does not go through h5py's slicing, whose handling of an
+                # empty slice is not ours to rely on
                 if count:
                     fspace.select_hyperslab((offset,), (count,))
                     mspace = h5py.h5s.create_simple((count,))

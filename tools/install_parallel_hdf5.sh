@@ -37,18 +37,31 @@ PIP=("$VENV/bin/python" -m pip install --disable-pip-version-check -q)
 # h5py is built without build isolation so that it compiles against the mpi4py installed here,
 # which therefore has to come first; its build tools are installed by hand for the same reason
 "${PIP[@]}" --upgrade setuptools wheel "Cython>=3" numpy pkgconfig
-# these wrappers spend their time in MPI and HDF5, not in their own code: -O1 builds about three
-# times faster than the default -O3 (set CFLAGS to choose otherwise)
+# these wrappers spend their time in MPI and HDF5, not in their own code: -O1 builds about twice
+# as fast as the default -O3 (set CFLAGS to choose otherwise)
 export CFLAGS=${CFLAGS:--O1 -g0}
-MPICC="$MPICC" "${PIP[@]}" --no-binary=mpi4py --no-cache-dir mpi4py
-HDF5_MPI=ON CC="$MPICC" HDF5_PKGCONFIG_NAME="$HDF5_PC" \
-    "${PIP[@]}" --no-binary=h5py --no-build-isolation --no-cache-dir h5py
+# The two wheels built here are kept in a cache of their own, named after the HDF5 and Python they
+# were built for, so a second venv on the same machine (CI runs) installs in seconds. pip's own
+# wheel cache is not used: it keys a wheel by its source only, and would hand back a serial h5py.
+PYVER=$("$VENV/bin/python" -c 'import sys; print(f"{sys.version_info[0]}.{sys.version_info[1]}")')
+WHEELS=${MPISPH_PHDF5_WHEELS:-${XDG_CACHE_HOME:-$HOME/.cache}/mpisph/phdf5-wheels}
+WHEELS=$WHEELS/hdf5-$(pkg-config --modversion "$HDF5_PC")-py$PYVER
+mkdir -p "$WHEELS"
+FROM_CACHE=("${PIP[@]}" --no-index --find-links "$WHEELS")
+BUILD=("$VENV/bin/python" -m pip wheel --disable-pip-version-check -q --no-deps --no-cache-dir -w "$WHEELS")
+compgen -G "$WHEELS/mpi4py-*.whl" >/dev/null || MPICC="$MPICC" "${BUILD[@]}" --no-binary=mpi4py mpi4py
+"${FROM_CACHE[@]}" mpi4py
+# h5py compiles against the mpi4py just installed
+compgen -G "$WHEELS/h5py-*.whl" >/dev/null || HDF5_MPI=ON CC="$MPICC" HDF5_PKGCONFIG_NAME="$HDF5_PC" \
+    "${BUILD[@]}" --no-binary=h5py --no-build-isolation h5py
+"${FROM_CACHE[@]}" h5py
 # a wrapper, not a symlink: hydra looks for its proxy beside the path it was started as
 rm -f "$VENV/bin/mpiexec"
 printf '#!/bin/sh\nexec %s "$@"\n' "$MPIEXEC" > "$VENV/bin/mpiexec"
 chmod +x "$VENV/bin/mpiexec"
 
-"$VENV/bin/python" - <<'PY'
+"$VENV/bin/python" - <<'PY' || { rm -rf "$WHEELS"; echo "install_parallel_hdf5: the stack does not work;" \
+    "its cached wheels are deleted, run again to rebuild them" >&2; exit 1; }
 import h5py
 import mpi4py
 from mpi4py import MPI
