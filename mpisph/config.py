@@ -366,10 +366,17 @@ def check_consistency(case: Case) -> None:
                         f"physics.coefsound")
     width = g.column_width if g.kind == "dam_break" else g.length
     # (width / dx) * (depth / dx), not / dx**2, which underflows to 0 for a tiny dx
-    estimate = (width / p.dx) * (fluid_layers / p.dx) + 4 * (g.length + 2 * g.height) / p.dx
+    estimate = (width / p.dx) * (deepest / p.dx) + 4 * (g.length + 2 * g.height) / p.dx
     if estimate > MAX_PARTICLES:
         raise CaseError(f"the case would hold about {estimate:.2g} particles, more than {MAX_PARTICLES:.0e}; "
                         f"increase particles.dx or shrink the geometry")
+    # the run advances its next snapshot and checkpoint time by the interval until it passes t:
+    # an interval far below any time step would loop for ever within one step
+    for key in ("snapshot_interval", "checkpoint_interval"):
+        interval, shortest = getattr(case.run, key), 1e-3 * case.integrator.dt_max
+        if 0 < interval < shortest:
+            raise CaseError(f"run.{key} = {interval:g} s is far shorter than any time step; use at least "
+                            f"{shortest:g} s (that already means every step), or 0")
     if 0 < case.gauges.profile_spacing < p.dx:  # finer than the particles measures nothing new
         raise CaseError(f"gauges.profile_spacing = {case.gauges.profile_spacing:g} m is finer than "
                         f"particles.dx; use at least {p.dx:g} m, or 0 to turn the profile off")
