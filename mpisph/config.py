@@ -102,8 +102,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
     },
     "integrator": {
         "scheme": _k(str, "predictor_corrector", "", "Time integrator.", choices=INTEGRATORS),
-        "cfl": _k(float, 0.2, "", "Courant number of the Monaghan & Kos time step.", low=0.0, low_open=True,
-                  high=1.0),
+        # below 0.01 the run only creeps, and soon falls under integrator.dt_min
+        "cfl": _k(float, 0.2, "", "Courant number of the Monaghan & Kos time step.", low=0.01, high=1.0),
         "dt_min": _k(float, 1e-7, "s", "Stop the run if the time step falls below this.", low=0.0,
                      low_open=True, high=1.0),
         "dt_max": _k(float, 1e-3, "s", "Upper bound on the time step.", low=0.0, low_open=True, high=10.0),

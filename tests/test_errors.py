@@ -72,6 +72,7 @@ BAD_CASES = [
     ("nan", BASE_TEXT.replace("cfl = 0.2", "cfl = nan"), [], "must be finite"),
     ("huge-integer", BASE_TEXT.replace("cfl = 0.2", "cfl = " + "9" * 400), [], "out of range"),
     ("cfl-above-range", case_with(**{"integrator.cfl": 1.5}), [], "integrator.cfl = 1.5 is out of range"),
+    ("cfl-tiny", case_with(**{"integrator.cfl": 1e-67}), [], "it must be >= 0.01 and <= 1.0"),
     ("dx-zero", case_with(**{"particles.dx": 0.0}), [], "particles.dx = 0.0 is out of range: it must be > 0"),
     ("negative-length", case_with(**{"geometry.length": -1.0}), [], "geometry.length = -1.0 is out of range"),
     ("kernel-typo", case_with(**{"particles.kernel": "wendland"}), [], "did you mean 'wendland_c2'"),
