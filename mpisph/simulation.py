@@ -305,7 +305,8 @@ class Simulation:
         if not dt >= self.case.integrator.dt_min:
             raise RunError(f"the time step collapsed to {dt:.3e} s (below integrator.dt_min = "
                            f"{self.case.integrator.dt_min:g} s) at step {self.step_count}, t = {self.t:.6f} s;"
-                           f" particles are colliding: check the geometry or lower integrator.cfl")
+                           f" particles are colliding, or the floor is above the acoustic step h / c0: "
+                           f"check the geometry, or lower integrator.dt_min or physics.c0")
         dt = min(dt, self.case.integrator.dt_max, self.case.run.t_end - self.t + 1e-12)
         t1 = time.perf_counter()
         half = {k: np.empty(n) for k in ("x", "z", "u", "w", "rho")}
