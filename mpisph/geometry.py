@@ -102,10 +102,9 @@ def build(case, stroke: float = 0.0):
     # left wall (or paddle), bottom, right wall as one outline traced with the fluid on its left
     if g.kind == "flume":
         bx, bz = _layer_pair(np.array(floor_pts + [(g.length, g.height)]), dx, -1)
+        # the paddle reaches down to the bed line itself: its lowest particle slides over the bed's
+        # own, so no gap opens under the paddle as it moves (fluid escaped behind it otherwise)
         px, pz = _layer_pair(np.array([(0.0, g.height), (0.0, 0.0)]), dx, -1)
-        # the paddle's lowest particle stands on the bed line already laid by the bottom
-        paddle = pz > 0.25 * dx
-        px, pz = px[paddle], pz[paddle]
     else:
         outline = [(0.0, g.height), (0.0, 0.0), (g.length, 0.0), (g.length, g.height)]
         bx, bz = _layer_pair(np.array(outline), dx, -1)

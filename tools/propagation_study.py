@@ -77,6 +77,16 @@ def run_variant(name, sets, args, out: Path):
     return run_dir
 
 
+def last_periods(run_dir: Path, count: int = 2):
+    """The last `count` wave periods of the run: at 14 s or so the train has not settled at every x,
+    so the study compares the variants over the same, latest periods."""
+    from mpisph.config import load_case
+
+    case = load_case(run_dir / "case.toml")
+    t_end = json.loads((run_dir / "summary.json").read_text())["simulated_time_s"]
+    return (max(0.0, t_end - count * case.wavemaker.period), t_end)
+
+
 def summarise(name, run_dir: Path) -> dict:
     from mpisph.analysis import height_profile
 
@@ -88,7 +98,7 @@ def summarise(name, run_dir: Path) -> dict:
         return row
     summary = json.loads(summary_path.read_text())
     try:
-        x, height, _ = height_profile(run_dir)
+        x, height, _ = height_profile(run_dir, window=last_periods(run_dir))
     except Exception as exc:  # noqa: BLE001 - a variant whose wave never arrived still gets a row
         row["stable"] = f"no profile: {exc}"
         return row
@@ -107,13 +117,14 @@ def summarise(name, run_dir: Path) -> dict:
     row["steps"] = summary["steps"]
     row["wall_s"] = summary["wall_time_s"]
     row["removed"] = summary["fluid_particles_removed"]
+    row["below_bed"] = summary.get("fluid_particles_below_bed", "")
     row["stable"] = "yes"
     return row
 
 
 def write_outputs(rows, run_dirs, out: Path):
     keys = ["variant", "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
-            "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max", "steps", "wall_s", "removed", "stable"]
+            "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max", "steps", "wall_s", "removed", "below_bed", "stable"]
     with open(out / "propagation.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()
@@ -139,7 +150,7 @@ def write_outputs(rows, run_dirs, out: Path):
     fig, ax = plt.subplots(figsize=(10, 4.5))
     for name, run_dir in run_dirs.items():
         try:
-            x, height, _ = height_profile(run_dir)
+            x, height, _ = height_profile(run_dir, window=last_periods(run_dir))
         except Exception:  # noqa: BLE001
             continue
         ax.plot(x, height, label=name)
