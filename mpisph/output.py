@@ -404,5 +404,5 @@ def read_snapshot(path) -> tuple[dict, dict]:
     """(attributes, fields) of one snapshot or checkpoint file."""
     with h5py.File(path, "r") as fh:
         attrs = {k: (v.decode() if isinstance(v, bytes) else v) for k, v in fh.attrs.items()}
-        fields = {k: fh[k][...] for k in fh.keys() if isinstance(fh[k], h5py.Dataset)}
+        fields = {k: fh[k][...] for k in fh if isinstance(fh[k], h5py.Dataset)}
     return attrs, fields

@@ -16,12 +16,19 @@ import sys
 import h5py
 import numpy as np
 import pytest
-
 from conftest import MPIEXEC, ROOT, run_mpisph
+
 from mpisph.config import load_case
 from mpisph.geometry import FIELDS
-from mpisph.output import (DRIVER_ENV, SNAPSHOT_FIELDS, UNITS, has_checkpoint, load_checkpoint,
-                           parallel_hdf5_available, pressure)
+from mpisph.output import (
+    DRIVER_ENV,
+    SNAPSHOT_FIELDS,
+    UNITS,
+    has_checkpoint,
+    load_checkpoint,
+    parallel_hdf5_available,
+    pressure,
+)
 
 DT = 2.0 ** -14
 DAM = ["run/dam_break.toml", "--set", "particles.dx=0.01", "--set", f"integrator.dt_max={DT!r}",
@@ -45,7 +52,7 @@ def _run(args, ranks=1, env=None, ok=True, timeout=180):
 
 
 def _tool(module, *args, timeout=180):
-    return subprocess.run([sys.executable, "-m", module, *map(str, args)], capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", module, *map(str, args)], check=False, capture_output=True, text=True,
                           timeout=timeout, cwd=ROOT)
 
 
@@ -193,7 +200,7 @@ def test_mpiio_writer_with_an_empty_rank(tmp_path):
     """A rank with no particles still joins the collective writes (an empty selection)."""
     script = ROOT / "tests" / "mpi_scripts" / "empty_rank_write.py"
     proc = subprocess.run([MPIEXEC, "-n", "2", sys.executable, "-m", "mpi4py", str(script), str(tmp_path)],
-                          capture_output=True, text=True, timeout=100, cwd=ROOT)
+                          check=False, capture_output=True, text=True, timeout=100, cwd=ROOT)
     assert proc.returncode == 0, proc.stdout + proc.stderr
     with h5py.File(tmp_path / "empty_rank.h5", "r") as fh:
         assert np.array_equal(fh["gid"][...], np.arange(7))
