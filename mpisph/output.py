@@ -396,7 +396,8 @@ def snapshots(run_dir) -> list[tuple[int, float, Path]]:
             with h5py.File(path, "r") as fh:
                 out.append((int(fh.attrs["step"]), float(fh.attrs["time"]), path))
         except OSError as exc:
-            raise CaseError(f"snapshot '{path}' cannot be read ({exc}); delete it or rerun the case") from None
+            raise CaseError(f"snapshot '{path}' cannot be read ({exc}); delete it or rerun the "
+                            f"case") from None
     return out
 
 

@@ -54,7 +54,8 @@ def render_frame(path: Path, fields: dict, field: str, t: float, window, clim, s
     for mask, is_fluid in ((fluid, True), (~fluid, False)):
         if not mask.any():
             continue
-        cloud = pv.PolyData(np.column_stack([fields["x"][mask], np.zeros(int(mask.sum())), fields["z"][mask]]))
+        xs, zs = fields["x"][mask], fields["z"][mask]
+        cloud = pv.PolyData(np.column_stack([xs, np.zeros(xs.size), zs]))
         if is_fluid:
             cloud[field] = values[mask]
             unit = DERIVED.get(field, UNITS.get(field, ""))

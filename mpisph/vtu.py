@@ -34,7 +34,8 @@ def write_pvd(path: Path, entries) -> None:
     """entries: (time, file name relative to path's folder)."""
     lines = ['<?xml version="1.0"?>',
              '<VTKFile type="Collection" version="0.1" byte_order="LittleEndian">', "  <Collection>"]
-    lines += [f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(name)}/>' for t, name in entries]
+    lines += [f'    <DataSet timestep="{t!r}" group="" part="0" file={quoteattr(name)}/>'
+              for t, name in entries]
     lines += ["  </Collection>", "</VTKFile>", ""]
     path.write_text("\n".join(lines))
 

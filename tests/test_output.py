@@ -52,7 +52,8 @@ def _run(args, ranks=1, env=None, ok=True, timeout=180):
 
 
 def _tool(module, *args, timeout=180):
-    return subprocess.run([sys.executable, "-m", module, *map(str, args)], check=False, capture_output=True, text=True,
+    return subprocess.run([sys.executable, "-m", module, *map(str, args)], check=False, capture_output=True,
+                          text=True,
                           timeout=timeout, cwd=ROOT)
 
 
@@ -118,7 +119,8 @@ def test_layout_of_run_file_snapshots_and_gauges(tmp_path):
         times = run["snapshot_time"][...]
         assert steps[0] == 0 and times[0] == 0.0
         # one snapshot at the first step at or after each multiple of the interval
-        assert len(times) == 5 and np.all(times >= 0.002 * np.arange(5) - 1e-12) and np.all(np.diff(times) > 0)
+        assert len(times) == 5 and np.all(np.diff(times) > 0)
+        assert np.all(times >= 0.002 * np.arange(5) - 1e-12)
         assert times[-1] == pytest.approx(0.008, abs=1e-9)
         assert sorted(run["snapshots"]) == [f"{s:08d}" for s in steps]
         for step, t in zip(steps, times):
@@ -300,7 +302,8 @@ def test_vtu_and_pvd_read_back_with_pyvista(reference, tmp_path):
         assert mesh.n_points == n and mesh.n_cells == n
         assert set(np.unique(mesh.celltypes)) == {pv.CellType.VERTEX}
         assert set(SNAPSHOT_FIELDS) <= set(mesh.point_data.keys())
-        assert np.array_equal(mesh.points[:, 0], fields["x"]) and np.array_equal(mesh.points[:, 2], fields["z"])
+        assert np.array_equal(mesh.points[:, 0], fields["x"])
+        assert np.array_equal(mesh.points[:, 2], fields["z"])
         assert not mesh.points[:, 1].any()
         for k in SNAPSHOT_FIELDS:
             assert np.array_equal(np.asarray(mesh.point_data[k]), fields[k]), k
