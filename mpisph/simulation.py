@@ -307,7 +307,9 @@ class Simulation:
                            f"{self.case.integrator.dt_min:g} s) at step {self.step_count}, t = {self.t:.6f} s;"
                            f" particles are colliding, or the floor is above the acoustic step h / c0: "
                            f"check the geometry, or lower integrator.dt_min or physics.c0")
-        dt = min(dt, self.case.integrator.dt_max, self.case.run.t_end - self.t + 1e-12)
+        # the last step is not shortened to land on t_end: a run extended with --restart --t-end
+        # then takes exactly the steps of one run straight to the later t_end (bitwise the same)
+        dt = min(dt, self.case.integrator.dt_max)
         t1 = time.perf_counter()
         half = {k: np.empty(n) for k in ("x", "z", "u", "w", "rho")}
         _predict(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], r0["drho"], r0["ax"], r0["az"],
@@ -456,6 +458,7 @@ class Simulation:
                         self._checkpoint()
                         while self.next_checkpoint <= self.t + 1e-12:
                             self.next_checkpoint += case.run.checkpoint_interval
+                    watchdog.beat()  # a long write is not a hang
                 now = time.perf_counter()
                 if self.rank == 0 and case.run.progress_interval > 0 and now - last_progress >= \
                         case.run.progress_interval:
