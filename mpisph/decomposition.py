@@ -11,6 +11,7 @@ number of strips at once.
 from __future__ import annotations
 
 import sys
+import time
 
 import numpy as np
 from mpi4py import MPI
@@ -224,4 +225,7 @@ class Decomposition:
         sys.stderr.write(f"mpisph: error: {tag}{message}\n")
         sys.stderr.flush()
         sys.stdout.flush()
+        # MPICH's mpiexec sometimes drops what a rank wrote just before MPI_Abort (3 of 19 runs
+        # lost the message); half a second lets it through (24 of 24)
+        time.sleep(0.5)
         self.comm.Abort(code)

@@ -121,7 +121,8 @@ def test_layout_of_run_file_snapshots_and_gauges(tmp_path):
         # one snapshot at the first step at or after each multiple of the interval
         assert len(times) == 5 and np.all(np.diff(times) > 0)
         assert np.all(times >= 0.002 * np.arange(5) - 1e-12)
-        assert times[-1] == pytest.approx(0.008, abs=1e-9)
+        # the run stops at the first step reaching t_end (the last step is not shortened)
+        assert times[-1] == summary["simulated_time_s"] and 0.008 <= times[-1] < 0.008 + case.integrator.dt_max
         assert sorted(run["snapshots"]) == [f"{s:08d}" for s in steps]
         for step, t in zip(steps, times):
             snap = run["snapshots"][f"{step:08d}"]  # an external link, opened through run.h5
