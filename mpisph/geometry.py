@@ -140,8 +140,10 @@ def build(case, stroke: float = 0.0):
         "u": np.zeros(n),
         "w": np.zeros(n),
         "rho": rho,
-        # two boundary layers dx/2 apart: each boundary particle stands for dx * dx/2 of wall
-        "mass": np.where(kind == FLUID, rho0 * dx * dx, 0.5 * rho0 * dx * dx),
+        # boundary particles weigh what fluid particles do (SPHysics, DualSPHysics): with half that
+        # (the area a particle of two layers dx/2 apart stands for) the wall pushed back too weakly
+        # and the bottom row of 0.7 m of water sank into the bed within 0.3 s
+        "mass": np.full(n, rho0 * dx * dx),
         "kind": kind.astype(np.int8),
         "gid": np.arange(n, dtype=np.int64),
         "x_rest": x.astype(np.float64).copy(),

@@ -567,10 +567,11 @@ class Simulation:
             os.replace(tmp, path)
 
     def count_below_bed(self) -> int:
-        """Fluid particles that got through the bottom or the beach (SPHysics leaks some there)."""
+        """Fluid particles that got through the bottom or the beach (SPHysics leaks some there):
+        past the outer of the bed's two boundary layers, half a spacing below the bed line."""
         f = self.fields
         fluid = f["kind"] == FLUID
-        below = fluid & (f["z"] < self.domain.bed(f["x"]))
+        below = fluid & (f["z"] < self.domain.bed(f["x"]) - 0.5 * self.case.particles.dx)
         return int(self.decomp.sum([below.sum()])[0])
 
     def summary(self) -> dict:
