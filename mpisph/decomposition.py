@@ -134,21 +134,22 @@ class Decomposition:
             return fields
         names = tuple(fields)
         dest = self.owner_of(fields["x"])
-        staying = dest == self.rank
-        if self.comm.allreduce(int((~staying).sum()), op=MPI.SUM) == 0:
+        leaving = dest != self.rank
+        if self.comm.allreduce(int(leaving.sum()), op=MPI.SUM) == 0:
             self.timers["migration"] += MPI.Wtime() - t0
             return fields
-        order = np.argsort(dest, kind="stable")
-        send = pack(fields, names)[order]
-        send_counts = np.bincount(dest, minlength=self.size).astype(np.int64)
+        # only the particles that leave are packed and sent; the others stay where they are
+        order = np.argsort(dest[leaving], kind="stable")
+        send = pack(fields, names, leaving)[order]
+        send_counts = np.bincount(dest[leaving], minlength=self.size).astype(np.int64)
         recv_counts = np.empty(self.size, np.int64)
         self.comm.Alltoall(send_counts, recv_counts)
         width = len(names)
         recv = np.empty((int(recv_counts.sum()), width))
         self.comm.Alltoallv([send, send_counts * width, MPI.DOUBLE],
                             [recv, recv_counts * width, MPI.DOUBLE])
-        dtypes = {n: fields[n].dtype for n in names}
-        out = unpack(recv, names, dtypes)
+        arrived = unpack(recv, names, {n: fields[n].dtype for n in names})
+        out = {n: np.concatenate([fields[n][~leaving], arrived[n]]) for n in names}
         self.timers["migration"] += MPI.Wtime() - t0
         return out
 
