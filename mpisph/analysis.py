@@ -29,7 +29,7 @@ from pathlib import Path
 import numpy as np
 
 from .config import load_case
-from .errors import EXIT_INPUT, CaseError
+from .errors import CaseError, OneLineParser, report
 from .wavemaker import group_velocity
 
 # The front of a linear wave train spreads as it travels (its leading waves are dispersive and
@@ -576,14 +576,8 @@ def _draw_depth(ax, run: Run) -> None:
 
 
 # -- command line --------------------------------------------------------------------------------
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2, as for every input error
-        sys.stderr.write(f"mpisph: error: {message}; see python -m mpisph.analysis --help\n")
-        sys.exit(EXIT_INPUT)
-
-
 def make_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m mpisph.analysis",
+    p = OneLineParser(prog="python -m mpisph.analysis",
                 description="Wave statistics per gauge (table) and the seed paper's figures from run "
                             "directories; see docs/analysis.md.")
     p.add_argument("runs", nargs="+", metavar="RUN_DIR", help="run directories (the --out of mpisph runs)")
@@ -652,8 +646,7 @@ def main(argv=None) -> int:
     try:
         written, results = analyse(args)
     except CaseError as exc:
-        sys.stderr.write(f"mpisph: error: {exc}\n")
-        return EXIT_INPUT
+        return report(exc)
     for path in written:
         print(f"mpisph.analysis: wrote {path}")
     for label, stats in results.items():

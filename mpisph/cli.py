@@ -16,7 +16,7 @@ import sys
 import time
 from pathlib import Path
 
-from .errors import EXIT_INPUT, EXIT_RUNTIME, CaseError, Interrupted, RunError
+from .errors import EXIT_INPUT, EXIT_RUNTIME, CaseError, Interrupted, OneLineParser, RunError
 
 DEFAULT_CASE = "depadova_test1.toml"
 
@@ -30,14 +30,8 @@ def _run_folder() -> Path:
     return Path("run")
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2, as for every input error
-        sys.stderr.write(f"mpisph: error: {message}; see python -m mpisph --help\n")
-        sys.exit(EXIT_INPUT)
-
-
 def make_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m mpisph",
+    p = OneLineParser(prog="python -m mpisph",
                 description="Run a weakly compressible SPH case on MPI strips "
                             "(mpirun -n N python -m mpisph CASE.toml).")
     p.add_argument("case", nargs="?", help=f"case file (default: run/{DEFAULT_CASE}, the seed paper's Test 1)")

@@ -72,6 +72,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                        "empty for a flat bottom.", item=float),
         "bottom_z": _k(list, [], "m", "Flume bottom polyline, z of its vertices (same count as bottom_x).",
                        item=float),
+        "boundary_layers": _k(int, 2, "", "Layers of dynamic boundary particles in every wall, bottom and "
+                              "paddle, dx/2 apart and staggered by dx/2 along the wall; 2 is SPHysics' "
+                              "choice, more fill the kernel support behind the wall.", low=2, high=12),
     },
     "particles": {
         "dx": _k(float, 0.02, "m", "Initial particle spacing (dx = dz).", low=0.0, low_open=True, high=10.0),
@@ -141,6 +144,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                   "the mean by this fraction.", low=0.0, high=10.0),
         "boundary_weight": _k(float, 0.4, "", "Work of a boundary particle relative to a fluid particle.",
                               low=0.0, high=10.0),
+        "balance_by": _k(str, "time", "", "What the strips are balanced by after the start: each rank's "
+                         "measured compute time, or particle counts alone (fluid 1, boundary "
+                         "boundary_weight; reproducible edges, used at the start either way).",
+                         choices=("time", "count")),
     },
     "run": {
         "t_end": _k(float, 1.0, "s", "Simulated time to reach.", low=0.0, low_open=True, high=1e6),

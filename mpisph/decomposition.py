@@ -101,6 +101,7 @@ class Decomposition:
         return np.array(edges)
 
     def imbalance(self, work: np.ndarray, edges: np.ndarray) -> float:
+        """The largest strip's work over the mean, minus one."""
         centres = self.x_origin + (np.arange(work.size) + 0.5) * self.cell_size
         owner = np.searchsorted(edges[1:-1], centres, side="right")
         per_rank = np.bincount(owner, weights=work, minlength=self.size)
@@ -113,18 +114,37 @@ class Decomposition:
         if widths.size and widths.min() < self.support * (1.0 - 1e-9):
             raise RunError(f"a strip became narrower than the kernel support ({widths.min():.4g} m)")
 
-    def rebalance(self, fields: dict, threshold: float, force: bool = False) -> dict:
-        """Move the edges to even out the work if it is unbalanced by more than threshold."""
+    def rebalance(self, fields: dict, threshold: float, busy_seconds: float | None = None,
+                  force: bool = False) -> dict:
+        """Move the edges to even out the work if it is unbalanced by more than threshold.
+
+        With busy_seconds (this rank's compute time since the last call) the work is what each rank
+        measured: a strip's particle-count work is scaled by its own seconds per unit of that work,
+        so the cut follows the real cost, which varies along the flume (neighbour counts, the
+        surf zone, ghosts) in ways the counts do not show. Without it, particle counts alone.
+        """
         if self.size == 1:
             return fields
         work = self.column_work(fields["x"], fields["kind"])
-        self.last_imbalance = self.imbalance(work, self.edges)
+        owner = self._column_owner(work.size)
+        model = np.bincount(owner, weights=work, minlength=self.size)
+        cost = work
+        if busy_seconds is not None:
+            seconds = np.array(self.comm.allgather(float(busy_seconds)))
+            if seconds.min() > 0.0:
+                rate = np.where(model > 0, seconds / np.maximum(model, 1e-300), 0.0)
+                rate[model <= 0] = rate[model > 0].mean() if np.any(model > 0) else 1.0
+                cost = work * rate[owner]
+        self.last_imbalance = self.imbalance(cost, self.edges)
         if force or self.last_imbalance > threshold:
-            self.set_edges(self.balanced_edges(work))
+            self.set_edges(self.balanced_edges(cost))
             self.rebalances += 1
-            self.last_imbalance = self.imbalance(work, self.edges)
             return self.migrate(fields)
         return fields
+
+    def _column_owner(self, ncols: int) -> np.ndarray:
+        centres = self.x_origin + (np.arange(ncols) + 0.5) * self.cell_size
+        return np.searchsorted(self.edges[1:-1], centres, side="right")
 
     # -- communication ---------------------------------------------------------------------------
     def migrate(self, fields: dict) -> dict:

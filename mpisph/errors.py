@@ -8,6 +8,9 @@ Any other exception, or a rank that hangs past run.stall_timeout: Decomposition.
 MPI_Abort(3) MPICH's mpiexec reports as exit code 3.
 """
 
+import argparse
+import sys
+
 EXIT_INPUT = 2
 EXIT_RUNTIME = 3
 
@@ -24,3 +27,17 @@ class Interrupted(Exception):
     def __init__(self, signum: int, message: str):
         super().__init__(message)
         self.signum = signum
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """A command line whose usage errors are one line naming the fix, exit 2, as every input error."""
+
+    def error(self, message):
+        sys.stderr.write(f"mpisph: error: {message}; see {self.prog} --help\n")
+        sys.exit(EXIT_INPUT)
+
+
+def report(exc: Exception) -> int:
+    """Write a CaseError as the one-line error of every mpisph command; return its exit code."""
+    sys.stderr.write(f"mpisph: error: {exc}\n")
+    return EXIT_INPUT

@@ -1,8 +1,9 @@
 """Initial particles of the three case kinds: a still tank, a dam break and a wave flume.
 
 Walls, bottom, beach and paddle are dynamic boundary particles (Dalrymple & Knio 2001; Crespo et al.
-2007) in two parallel layers: the first on the wall line at spacing dx, the second half a spacing
-outside it and shifted half a spacing along it (staggered, as in SPHysics). Fluid sits on a square
+2007) in parallel layers: the first on the wall line at spacing dx, each further one half a spacing
+further out and shifted half a spacing along it (staggered; SPHysics has two, geometry.boundary_layers
+may give more to fill the kernel support behind the wall). Fluid sits on a square
 lattice of spacing dx, at least dx/2 from every wall, at hydrostatic density.
 """
 
@@ -42,26 +43,29 @@ def hydrostatic_density(depth_below_surface, rho0, gravity, c0, gamma):
     return rho0 * (1.0 + p / b_coef) ** (1.0 / gamma)
 
 
-def _layer_pair(points, dx, outward):
-    """Two staggered boundary layers along a polyline.
+def _layers(points, dx, outward, count):
+    """Staggered boundary layers along a polyline.
 
-    points: (m, 2) vertices; outward: +1 or -1, the side (left normal times outward) the second
-    layer goes to. Returns (x, z) of both layers, the vertex shared by two segments taken once.
+    points: (m, 2) vertices; outward: +1 or -1, the side (left normal times outward) the layers behind
+    the first go to, each dx/2 further out and shifted dx/2 along the wall from the one before.
+    Returns (x, z) of all layers, a vertex shared by two segments taken once.
     """
     xs, zs = [], []
     for k in range(len(points) - 1):
         (x0, z0), (x1, z1) = points[k], points[k + 1]
         length = math.hypot(x1 - x0, z1 - z0)
-        count = max(1, int(round(length / dx)))
+        steps = max(1, int(round(length / dx)))
         tx, tz = (x1 - x0) / length, (z1 - z0) / length
         nx, nz = -tz * outward, tx * outward
-        step = length / count
-        s = np.arange(count) * step if k < len(points) - 2 else np.arange(count + 1) * step
-        xs.append(x0 + tx * s)
-        zs.append(z0 + tz * s)
-        s2 = (np.arange(count) + 0.5) * step
-        xs.append(x0 + tx * s2 + nx * 0.5 * dx)
-        zs.append(z0 + tz * s2 + nz * 0.5 * dx)
+        step = length / steps
+        last_segment = k == len(points) - 2
+        for layer in range(count):
+            if layer % 2 == 0:
+                s = np.arange(steps + 1 if last_segment else steps) * step
+            else:
+                s = (np.arange(steps) + 0.5) * step
+            xs.append(x0 + tx * s + nx * 0.5 * dx * layer)
+            zs.append(z0 + tz * s + nz * 0.5 * dx * layer)
     return np.concatenate(xs), np.concatenate(zs)
 
 
@@ -94,20 +98,21 @@ def build(case, stroke: float = 0.0):
         raise CaseError(f"the bottom reaches z = {z_end:.3f} m at the end wall, above geometry.height = "
                         f"{g.height} m; raise the walls or shorten the flume")
 
-    # the bed runs on behind the paddle's rest position far enough for its stroke
-    behind = stroke / 2.0 + 3.0 * dx if g.kind == "flume" else 0.0
+    # the bed runs on behind the paddle's rest position far enough for its stroke and its layers
+    thickness = 0.5 * dx * (g.boundary_layers - 1)  # from the first boundary layer to the last
+    behind = stroke / 2.0 + thickness + 2.0 * dx if g.kind == "flume" else 0.0
     floor_pts = [(-behind, 0.0)] if behind > 0 else []
     floor_pts += list(zip(bed_x_arr, bed_z_arr))
     walls_x, walls_z = [], []
     # left wall (or paddle), bottom, right wall as one outline traced with the fluid on its left
     if g.kind == "flume":
-        bx, bz = _layer_pair(np.array(floor_pts + [(g.length, g.height)]), dx, -1)
+        bx, bz = _layers(np.array(floor_pts + [(g.length, g.height)]), dx, -1, g.boundary_layers)
         # the paddle reaches down to the bed line itself: its lowest particle slides over the bed's
         # own, so no gap opens under the paddle as it moves (fluid escaped behind it otherwise)
-        px, pz = _layer_pair(np.array([(0.0, g.height), (0.0, 0.0)]), dx, -1)
+        px, pz = _layers(np.array([(0.0, g.height), (0.0, 0.0)]), dx, -1, g.boundary_layers)
     else:
         outline = [(0.0, g.height), (0.0, 0.0), (g.length, 0.0), (g.length, g.height)]
-        bx, bz = _layer_pair(np.array(outline), dx, -1)
+        bx, bz = _layers(np.array(outline), dx, -1, g.boundary_layers)
         px, pz = np.empty(0), np.empty(0)
     walls_x.append(bx)
     walls_z.append(bz)
@@ -149,8 +154,8 @@ def build(case, stroke: float = 0.0):
         "x_rest": x.astype(np.float64).copy(),
     }
     domain = Domain(
-        x_min=-behind - 2 * support, x_max=g.length + 2 * support,
-        z_min=min(0.0, float(bed_z_arr.min())) - 2 * support, z_max=2.0 * g.height + 2 * support,
+        x_min=-behind - thickness - 2 * support, x_max=g.length + thickness + 2 * support,
+        z_min=min(0.0, float(bed_z_arr.min())) - thickness - 2 * support, z_max=2.0 * g.height + 2 * support,
         bed_x=tuple(np.concatenate([[-behind], bed_x_arr]) if behind > 0 else bed_x_arr),
         bed_z=tuple(np.concatenate([[0.0], bed_z_arr]) if behind > 0 else bed_z_arr),
         still_water=surface if g.kind != "dam_break" else 0.0,

@@ -31,7 +31,7 @@ from pathlib import Path
 import numba as nb
 import numpy as np
 
-from .errors import EXIT_INPUT, CaseError
+from .errors import EXIT_INPUT, CaseError, OneLineParser, report
 from .kernels import KERNELS, kernel_g, kernel_w
 
 RATIO_MIN, RATIO_MAX = 0.4, 1.6
@@ -252,13 +252,8 @@ def plot(rows, path: Path, jitter: float) -> None:
     plt.close(fig)
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):  # one line, exit 2, as for every input error
-        raise CaseError(f"{message}; see python -m mpisph.kernels merit --help")
-
-
 def make_parser() -> argparse.ArgumentParser:
-    p = _Parser(prog="python -m mpisph.kernels merit",
+    p = OneLineParser(prog="python -m mpisph.kernels merit",
                 description="Kernel measures of merit (partition of unity, first moment, test-function "
                             "estimate and gradient) against dx/h on regular and jittered 2D lattices; "
                             "writes kernel_merit.csv and kernel_merit.png. Definitions: docs/kernels.md.")
@@ -290,13 +285,12 @@ def _check(args) -> Path:
 
 
 def main(argv=None) -> int:
+    args = make_parser().parse_args(argv)
     try:
-        args = make_parser().parse_args(argv)
         out = _check(args)
         out.mkdir(parents=True, exist_ok=True)
     except CaseError as exc:
-        sys.stderr.write(f"mpisph: error: {exc}\n")
-        return EXIT_INPUT
+        return report(exc)
     except OSError as exc:
         sys.stderr.write(f"mpisph: error: cannot create --out {args.out} ({exc.strerror}); choose another\n")
         return EXIT_INPUT

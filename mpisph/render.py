@@ -13,9 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import EXIT_INPUT, CaseError
+from .errors import CaseError, OneLineParser, report
 from .output import UNITS, read_snapshot, snapshots
-from .vtu import Parser
 
 DERIVED = {"speed": "m/s"}  # fields computed from the stored ones
 BAR_WIDTH = 0.25  # share of the picture's width kept free for the colour bar
@@ -139,7 +138,7 @@ def make_gif(pngs, path: Path, frame_ms: int = 100) -> Path:
 
 
 def main(argv=None) -> int:
-    p = Parser(prog="python -m mpisph.render", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m mpisph.render", description=__doc__.splitlines()[0])
     p.add_argument("run_dir", help="directory of a run (its --out)")
     p.add_argument("--field", default="speed", help="colour by: speed (default), u, w, rho, p, or another "
                    "snapshot field")
@@ -157,8 +156,7 @@ def main(argv=None) -> int:
         written = render(args.run_dir, args.field, args.window, args.gif, args.out, tuple(args.size),
                          tuple(args.clim) if args.clim else None, args.every)
     except CaseError as exc:
-        sys.stderr.write(f"mpisph: error: {exc}\n")
-        return EXIT_INPUT
+        return report(exc)
     print(f"mpisph.render: wrote {len(written)} files in {written[0].parent}")
     return 0
 

@@ -182,6 +182,7 @@ class Simulation:
         self.next_checkpoint = case.run.checkpoint_interval or math.inf
         self.stop = StopFlag()
         self.pairs = 0
+        self.busy_seconds = 0.0  # in the pair sums since the last balance check: what balance_by time uses
         self.timers = {k: 0.0 for k in ("neighbours_and_forces", "integration", "gauges", "output",
                                         "shepard")}
         self.gauge_rows: list[list[float]] = []
@@ -249,13 +250,16 @@ class Simulation:
         out = {k: np.empty(n_owned) for k in RATE_NAMES}
         col_lo, ncols = self._columns(local["x"])
         ph = self.case.physics
+        t_busy = time.perf_counter()
         self.pairs += compute_rates(
             n_owned, local["x"], local["z"], local["u"], local["w"], local["rho"], local["mass"],
             local["kind"], local["gid"], self.x_origin, self.z_origin, self.cell_size, col_lo, ncols,
             self.nrows, self.kernel.kid, self.h, self.kernel.support, self.rho0, self.b_coef, self.gamma,
             self.c0, self.gravity, ph.alpha, ph.boundary_viscosity_factor, ph.xsph, ph.delta,
             out["drho"], out["ax"], out["az"], out["xu"], out["xw"], out["mu"])
-        self.timers["neighbours_and_forces"] += time.perf_counter() - t0
+        now = time.perf_counter()
+        self.busy_seconds += now - t_busy
+        self.timers["neighbours_and_forces"] += now - t0
         return out
 
     def _move_paddle(self, f, t):
@@ -331,9 +335,16 @@ class Simulation:
         self.fields = self.decomp.migrate(self.fields)
         self._check_counts()
         if self.step_count % self.case.decomposition.rebalance_interval == 0:
-            self.fields = self.decomp.rebalance(self.fields, self.case.decomposition.imbalance_threshold)
+            self.balance()
         self._inject_fault()
         return dt
+
+    def balance(self):
+        """Check the load balance and move the strip edges if it is off by more than the threshold."""
+        dc = self.case.decomposition
+        busy = self.busy_seconds if dc.balance_by == "time" else None
+        self.fields = self.decomp.rebalance(self.fields, dc.imbalance_threshold, busy)
+        self.busy_seconds = 0.0
 
     def _remove_escaped(self):
         f = self.fields

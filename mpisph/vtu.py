@@ -7,14 +7,13 @@ with the snapshot times, so that ParaView opens the whole run as one time series
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-from .errors import EXIT_INPUT, CaseError
+from .errors import CaseError, OneLineParser, report
 from .output import read_snapshot, snapshots
 
 
@@ -60,24 +59,15 @@ def convert(run_dir, out_dir=None) -> Path:
     return pvd
 
 
-class Parser(argparse.ArgumentParser):
-    """Usage errors as the one-line error of every mpisph tool, exit 2."""
-
-    def error(self, message):
-        sys.stderr.write(f"mpisph: error: {message}; see {self.prog} --help\n")
-        sys.exit(EXIT_INPUT)
-
-
 def main(argv=None) -> int:
-    p = Parser(prog="python -m mpisph.vtu", description=__doc__.splitlines()[0])
+    p = OneLineParser(prog="python -m mpisph.vtu", description=__doc__.splitlines()[0])
     p.add_argument("run_dir", help="directory of a run (its --out)")
     p.add_argument("--out", help="folder for the .vtu files and run.pvd (default RUN_DIR/vtu)")
     args = p.parse_args(argv)
     try:
         pvd = convert(args.run_dir, args.out)
     except CaseError as exc:
-        sys.stderr.write(f"mpisph: error: {exc}\n")
-        return EXIT_INPUT
+        return report(exc)
     print(f"mpisph.vtu: wrote {pvd} (open it in ParaView)")
     return 0
 

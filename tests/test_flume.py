@@ -42,8 +42,10 @@ def test_test1_geometry_counts_and_clearances():
     particles, domain = build(case, stroke=0.1174)
     kind = particles["kind"]
     n_fluid = int(np.sum(kind == FLUID))
-    assert 25000 < n_fluid < 29000  # the paper: about 30,000 particles in all
-    assert 28000 < kind.size < 32000
+    assert 25000 < n_fluid < 29000
+    # the paper's about 30,000 particles in all count SPHysics' two boundary layers
+    two_layers = build(_case("geometry.boundary_layers=2"), stroke=0.1174)[0]["kind"].size
+    assert 28000 < two_layers < 32000
     assert np.sum(kind == PADDLE) > 0 and np.sum(kind == WALL) > 0
     fluid = kind == FLUID
     x, z = particles["x"][fluid], particles["z"][fluid]
@@ -60,6 +62,25 @@ def test_test1_geometry_counts_and_clearances():
     first_layer = bed & (np.abs(particles["z"] - domain.bed(particles["x"])) < 1e-9)
     xs = np.sort(particles["x"][first_layer])
     assert np.diff(xs).max() < 1.05 * dx
+
+
+def test_boundary_layers_are_staggered_half_a_spacing_apart():
+    """Under the flat bottom, layer k lies k dx/2 below the bed line, shifted dx/2 along it from
+    layer k - 1, each with spacing dx (Test 1's six layers)."""
+    case = _case()
+    particles, _ = build(case, stroke=0.1174)
+    dx = case.particles.dx
+    wall = particles["kind"] == WALL
+    flat = wall & (particles["x"] > 1.0) & (particles["x"] < 11.0)
+    x, z = particles["x"][flat], particles["z"][flat]
+    depths = np.unique(np.round(-z / (0.5 * dx), 6))
+    assert depths.tolist() == list(range(case.geometry.boundary_layers))
+    first = np.sort(x[z == 0.0])
+    for k in depths.astype(int):
+        xs = np.sort(x[np.isclose(z, -0.5 * dx * k)])
+        assert np.allclose(np.diff(xs), dx, rtol=1e-3)
+        shift = ((xs[0] - first[0]) / dx) % 1.0
+        assert shift == pytest.approx(0.5 * (k % 2), abs=0.02)
 
 
 def test_gauges_by_section_and_errors():
@@ -136,9 +157,9 @@ def test_generated_wave_period_and_wavelength_match_linear_theory(short_flume_ru
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason="fluid leaks through the two-layer dynamic-boundary bed: about 77 of 7,600 fluid "
-                          "particles by 7.5 s on this flume (issue 4 stays open for it)", strict=False)
 def test_no_fluid_through_the_bed_or_the_paddle(short_flume_run):
+    """With Test 1's six boundary layers no fluid particle gets past the bed's second layer or behind
+    the paddle in 8 s (with SPHysics' two, 142 of 7,600 sank through within 3 s)."""
     case, sim = short_flume_run
     f = sim.fields
     fluid = f["kind"] == FLUID

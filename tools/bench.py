@@ -1,6 +1,6 @@
 """Benchmark: a case for a fixed number of steps after a warm-up, on 1 and 2 (or more) ranks.
 
-    python tools/bench.py [CASE.toml] [--steps 200] [--warmup 20] [--ranks 1,2] [--json out.json]
+    python tools/bench.py [CASE.toml] [--steps 200] [--warmup 30] [--ranks 1,2] [--json out.json]
                           [--set section.key=value ...] [--yardstick PATH] [--no-compile-times]
 
 Prints per rank count: particles, neighbours per particle, particle-steps per second, pair
@@ -44,8 +44,13 @@ def worker(case_path, steps, warmup, sets):
     fields = sim.fields
     t0 = time.perf_counter()
     sim.rates(fields)  # compiles or loads every kernel of the step
-    for _ in range(warmup):
+    sim.busy_seconds = 0.0
+    # the warm-up ends with three balance checks, as a long run makes every rebalance_interval steps,
+    # so the timed steps see the strips a run settles into
+    for k in range(warmup):
         sim.step()
+        if (k + 1) % max(1, warmup // 3) == 0:
+            sim.balance()
     first_step = time.perf_counter() - t0
     for k in sim.timers:
         sim.timers[k] = 0.0
@@ -131,7 +136,7 @@ def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("case", nargs="?", default=str(DEFAULT_CASE))
     p.add_argument("--steps", type=int, default=200)
-    p.add_argument("--warmup", type=int, default=20)
+    p.add_argument("--warmup", type=int, default=30)
     p.add_argument("--ranks", default="1,2")
     p.add_argument("--set", action="append", default=[])
     p.add_argument("--json")
