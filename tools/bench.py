@@ -124,12 +124,18 @@ def compile_times(args):
 
 
 def yardstick(path, reps=20):
-    import importlib.util
-
-    spec = importlib.util.spec_from_file_location("pairbench", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module.run(n=30000, hdx=1.3864, reps=reps)
+    """The yardstick's own result, run in a fresh process with a private Numba cache: loaded from a
+    path it is not an importable module, so a cache it left behind cannot be loaded again."""
+    code = ("import importlib.util, json, sys; spec = importlib.util.spec_from_file_location('pairbench', "
+            "sys.argv[1]); m = importlib.util.module_from_spec(spec); spec.loader.exec_module(m); "
+            "print('YARDSTICK ' + json.dumps(m.run(n=30000, hdx=1.3864, reps=int(sys.argv[2]))))")
+    with tempfile.TemporaryDirectory() as cache:
+        proc = subprocess.run([sys.executable, "-c", code, str(path), str(reps)], capture_output=True,
+                              text=True, env=dict(os.environ, NUMBA_CACHE_DIR=cache), timeout=1800)
+    line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("YARDSTICK ")), None)
+    if proc.returncode != 0 or line is None:
+        sys.exit(f"mpisph: error: the yardstick {path} failed: {proc.stderr.strip()[-400:]}")
+    return json.loads(line[10:])
 
 
 def main(argv=None):
