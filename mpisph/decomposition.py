@@ -102,8 +102,7 @@ class Decomposition:
 
     def imbalance(self, work: np.ndarray, edges: np.ndarray) -> float:
         """The largest strip's work over the mean, minus one."""
-        centres = self.x_origin + (np.arange(work.size) + 0.5) * self.cell_size
-        owner = np.searchsorted(edges[1:-1], centres, side="right")
+        owner = self._column_owner(work.size, edges)
         per_rank = np.bincount(owner, weights=work, minlength=self.size)
         mean = per_rank.mean()
         return float(per_rank.max() / mean - 1.0) if mean > 0 else 0.0
@@ -126,7 +125,7 @@ class Decomposition:
         if self.size == 1:
             return fields
         work = self.column_work(fields["x"], fields["kind"])
-        owner = self._column_owner(work.size)
+        owner = self._column_owner(work.size, self.edges)
         model = np.bincount(owner, weights=work, minlength=self.size)
         cost = work
         if busy_seconds is not None:
@@ -142,9 +141,10 @@ class Decomposition:
             return self.migrate(fields)
         return fields
 
-    def _column_owner(self, ncols: int) -> np.ndarray:
+    def _column_owner(self, ncols: int, edges: np.ndarray) -> np.ndarray:
+        """The rank whose strip holds each cell column's centre."""
         centres = self.x_origin + (np.arange(ncols) + 0.5) * self.cell_size
-        return np.searchsorted(self.edges[1:-1], centres, side="right")
+        return np.searchsorted(edges[1:-1], centres, side="right")
 
     # -- communication ---------------------------------------------------------------------------
     def migrate(self, fields: dict) -> dict:
