@@ -98,6 +98,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
                    high=1.0),
         "delta": _k(float, 0.0, "", "delta-SPH density diffusion coefficient (0 = off; 0.1 typical).",
                     low=0.0, high=1.0),
+        "shifting": _k(float, 0.0, "", "Particle shifting coefficient A: each step a fluid particle moves by "
+                       "-A h |v| dt grad C (Lind et al. 2012, Skillen et al. 2013; DualSPHysics' ShiftCoef = -A, "
+                       "2 typical; 0 = off). Particles with a boundary neighbour are not shifted.", low=0.0,
+                       high=100.0),
+        "shifting_surface_threshold": _k(float, 1.5, "", "div r below which a fluid particle counts as free "
+                                         "surface and is not shifted (DualSPHysics' ShiftTFS; 2 inside the "
+                                         "fluid in 2D).", low=0.0, high=2.0),
         "shepard_interval": _k(int, 30, "steps", "Shepard density filter every N steps (0 = off).", low=0,
                                high=100000),
         "density_band": _k(float, 0.3, "", "Stop the run if a density leaves rho0*(1 +- band).", low=0.0,

@@ -18,7 +18,8 @@ from .errors import Interrupted, RunError
 from .gauges import make_gauges, point_velocities, surface_elevations
 from .geometry import FIELDS, build
 from .kernels import KERNELS
-from .sph import FLUID, PADDLE, WALL, compute_rates, shepard_density, state_is_bad, time_step
+from .sph import (FLUID, PADDLE, WALL, compute_rates, shepard_density, shift_particles, state_is_bad,
+                  time_step)
 from .wavemaker import make_wavemaker
 
 RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")
@@ -182,6 +183,7 @@ class Simulation:
         self.next_checkpoint = case.run.checkpoint_interval or math.inf
         self.stop = StopFlag()
         self.pairs = 0
+        self.largest_shift = 0.0  # the largest particle-shifting displacement so far, m
         self.busy_seconds = 0.0  # in the pair sums since the last balance check: what balance_by time uses
         self.timers = {k: 0.0 for k in ("neighbours_and_forces", "integration", "gauges", "output",
                                         "shepard")}
@@ -244,10 +246,11 @@ class Simulation:
         hi = int(math.floor((x.max() - self.x_origin) / self.cell_size))
         return lo, hi - lo + 1
 
-    def rates(self, f):
+    def rates(self, f, shifting: bool = False):
         t0 = time.perf_counter()
         local, n_owned = self._local(f)
         out = {k: np.empty(n_owned) for k in RATE_NAMES}
+        out["shift"] = np.empty((n_owned if shifting else 0, 4))
         col_lo, ncols = self._columns(local["x"])
         ph = self.case.physics
         t_busy = time.perf_counter()
@@ -256,7 +259,7 @@ class Simulation:
             local["kind"], local["gid"], self.x_origin, self.z_origin, self.cell_size, col_lo, ncols,
             self.nrows, self.kernel.kid, self.h, self.kernel.support, self.rho0, self.b_coef, self.gamma,
             self.c0, self.gravity, ph.alpha, ph.boundary_viscosity_factor, ph.xsph, ph.delta,
-            out["drho"], out["ax"], out["az"], out["xu"], out["xw"], out["mu"])
+            shifting, out["drho"], out["ax"], out["az"], out["xu"], out["xw"], out["mu"], out["shift"])
         now = time.perf_counter()
         self.busy_seconds += now - t_busy
         self.timers["neighbours_and_forces"] += now - t0
@@ -323,10 +326,17 @@ class Simulation:
             half[k] = f[k]
         self._move_paddle(half, self.t + 0.5 * dt)
         self.timers["integration"] += time.perf_counter() - t1
-        r1 = self.rates(half)
+        ph = self.case.physics
+        shifting = ph.shifting > 0.0
+        r1 = self.rates(half, shifting)
         t2 = time.perf_counter()
         _correct(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], half["u"], half["w"], half["rho"],
                  r1["drho"], r1["ax"], r1["az"], r1["xu"], r1["xw"], dt, self.rho0, self.symplectic)
+        if shifting:
+            # from the half-step state, whose neighbours the second pair sum has just seen
+            largest = shift_particles(n, f["kind"], half["u"], half["w"], r1["shift"], ph.shifting, self.h, dt,
+                                      0.1 * self.case.particles.dx, ph.shifting_surface_threshold, f["x"], f["z"])
+            self.largest_shift = max(self.largest_shift, largest)
         self.t += dt
         self.step_count += 1
         self._move_paddle(f, self.t)
@@ -613,6 +623,7 @@ class Simulation:
             "mass_start_kg_per_m": self.initial_mass,
             "mass_end_kg_per_m": mass,
             "particles_per_rank": counts,
+            "largest_shift_m": -float(self.decomp.min([-self.largest_shift])[0]),
             "load_imbalance": self.decomp.last_imbalance,
             "rebalances": self.decomp.rebalances,
             "strip_edges_m": [float(e) for e in self.decomp.edges[1:-1]],

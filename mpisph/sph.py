@@ -27,28 +27,40 @@ PADDLE = 2
 FASTMATH = {"nnan", "ninf", "nsz", "arcp", "contract", "afn"}
 
 
-@nb.njit(cache=True)
-def bin_particles(x, z, gid, x_origin, z_origin, cell_size, col_lo, ncols, nrows):
-    """Order particles by (column, row, global id) on the global grid.
+# in the sort key a boundary particle comes after every fluid particle of its cell
+BOUNDARY_KEY = np.int64(1) << np.int64(48)
 
-    Returns (order, cell_start): order[k] is the k-th particle in that order, and the particles
-    of local cell c = column * nrows + row are order[cell_start[c]:cell_start[c + 1]].
-    Counting sort by cell, then insertion sort by global id inside each (small) cell.
+
+@nb.njit(cache=True)
+def bin_particles(x, z, gid, kind, x_origin, z_origin, cell_size, col_lo, ncols, nrows):
+    """Order particles by (column, row, fluid before boundary, global id) on the global grid.
+
+    Returns (order, cell_start, fluid_end): order[k] is the k-th particle in that order; the
+    particles of local cell c = column * nrows + row are order[cell_start[c]:cell_start[c + 1]],
+    its fluid ones order[cell_start[c]:fluid_end[c]]. Boundary particles last in each cell let a
+    boundary particle visit only the fluid of the cells around it: boundary pairs interact not.
+    Counting sort by cell, then insertion sort by the key inside each (small) cell.
     """
     n = x.size
     ncell = ncols * nrows
     cell = np.empty(n, np.int64)
+    key = np.empty(n, np.int64)
     for i in range(n):
         cx = int(math.floor((x[i] - x_origin) / cell_size)) - col_lo
         cz = int(math.floor((z[i] - z_origin) / cell_size))
         cx = min(max(cx, 0), ncols - 1)
         cz = min(max(cz, 0), nrows - 1)
         cell[i] = cx * nrows + cz
+        key[i] = gid[i] + (BOUNDARY_KEY if kind[i] != FLUID else 0)
     cell_start = np.zeros(ncell + 1, np.int64)
+    fluid_end = np.zeros(ncell, np.int64)
     for i in range(n):
         cell_start[cell[i] + 1] += 1
+        if kind[i] == FLUID:
+            fluid_end[cell[i]] += 1
     for c in range(ncell):
         cell_start[c + 1] += cell_start[c]
+        fluid_end[c] += cell_start[c]
     fill = cell_start[:-1].copy()
     order = np.empty(n, np.int64)
     for i in range(n):
@@ -58,13 +70,13 @@ def bin_particles(x, z, gid, x_origin, z_origin, cell_size, col_lo, ncols, nrows
     for c in range(ncell):
         for k in range(cell_start[c] + 1, cell_start[c + 1]):
             item = order[k]
-            key = gid[item]
+            item_key = key[item]
             m = k - 1
-            while m >= cell_start[c] and gid[order[m]] > key:
+            while m >= cell_start[c] and key[order[m]] > item_key:
                 order[m + 1] = order[m]
                 m -= 1
             order[m + 1] = item
-    return order, cell_start
+    return order, cell_start, fluid_end
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
@@ -81,8 +93,8 @@ def equation_of_state(rho, rho0, b_coef, gamma, c0, p, c):
 def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                   x_origin, z_origin, cell_size, col_lo, ncols, nrows,
                   kid, h, support, rho0, b_coef, gamma, c0, gravity,
-                  alpha, boundary_viscosity_factor, xsph, delta,
-                  drho_out, ax_out, az_out, xu_out, xw_out, mu_out):
+                  alpha, boundary_viscosity_factor, xsph, delta, shifting,
+                  drho_out, ax_out, az_out, xu_out, xw_out, mu_out, shift_out):
     """Rates of the owned particles (the first n_owned) from all pairs within the kernel support.
 
     continuity  d rho_a/dt = sum_b m_b v_ab . grad_a W_ab  (+ delta-SPH diffusion, fluid pairs)
@@ -91,10 +103,16 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
     boundary_viscosity_factor between fluid and boundary particles; XSPH (Monaghan 1989)
     eps sum_b m_b / rho_ab v_ba W_ab into xu, xw; mu_out the largest |h v_ab . r_ab / (r^2 + eta^2)|
     for the Monaghan & Kos time step. Boundary particles get continuity only.
+    With shifting, shift_out[a] of a fluid particle holds what particle shifting needs (Lind et
+    al. 2012): the concentration gradient sum_b V_b grad_a W_ab over fluid neighbours (columns 0,
+    1), the divergence of position -sum_b V_b r_ab . grad_a W_ab over all neighbours, about 2
+    inside the fluid and less at the free surface (2), and 1.0 in column 3 if any neighbour is a
+    boundary particle; V_b = m_b / rho_b.
     Returns the number of interacting pairs.
     """
     n = x.size
-    order, cell_start = bin_particles(x, z, gid, x_origin, z_origin, cell_size, col_lo, ncols, nrows)
+    order, cell_start, fluid_end = bin_particles(x, z, gid, kind, x_origin, z_origin, cell_size, col_lo,
+                                                 ncols, nrows)
     sx = np.empty(n)
     sz = np.empty(n)
     su = np.empty(n)
@@ -117,12 +135,15 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
     sc = np.empty(n)
     equation_of_state(srho, rho0, b_coef, gamma, c0, sp, sc)
     spr2 = np.empty(n)
+    svol = np.empty(n)
     for k in range(n):
         spr2[k] = sp[k] / (srho[k] * srho[k])
+        svol[k] = sm[k] / srho[k]
 
     acc = np.zeros((n, 4))  # drho, ax, az, max mu: interleaved, as each pair writes all four
     xu = np.zeros(n)
     xw = np.zeros(n)
+    shift = np.zeros((n if shifting else 0, 4))
 
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h
@@ -155,19 +176,40 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                 ghost_a = sghost[a]
                 pra = spr2[a]
                 ca = sc[a]
+                vol_a = svol[a]
                 d_a = 0.0
                 ax_a = 0.0
                 az_a = 0.0
                 xu_a = 0.0
                 xw_a = 0.0
+                gcx_a = 0.0
+                gcz_a = 0.0
+                divr_a = 0.0
                 mu_a = acc[a, 3]
-                for part in range(2):
-                    if part == 0:
-                        j0 = a + 1
-                        j1 = end_same
+                # each pair once, from the particle that comes first; a boundary particle comes
+                # after the fluid of its own cell, so it only looks for the fluid of the cell above
+                # and of the three cells in the next column
+                for part in range(4):
+                    if fluid_a:
+                        if part == 0:
+                            j0 = a + 1
+                            j1 = end_same
+                        elif part == 1:
+                            j0 = nb0
+                            j1 = nb1
+                        else:
+                            break
+                    elif part == 0:
+                        if cz + 1 >= nrows:
+                            continue
+                        j0 = cell_start[c + 1]
+                        j1 = fluid_end[c + 1]
                     else:
-                        j0 = nb0
-                        j1 = nb1
+                        row = cz + part - 2
+                        if cx + 1 >= ncols or row < 0 or row >= nrows:
+                            continue
+                        j0 = cell_start[(cx + 1) * nrows + row]
+                        j1 = fluid_end[(cx + 1) * nrows + row]
                     for b in range(j0, j1):
                         rx = xa - sx[b]
                         rz = za - sz[b]
@@ -191,8 +233,8 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                         acc[b, 0] += ma * dcont
                         if delta > 0.0 and fluid_a and fluid_b:
                             dif = diffusion * ((rhob - rhoa) - hydro * rz) * (-r2 * g) * inv_r2eta
-                            d_a += dif * mb / rhob
-                            acc[b, 0] -= dif * ma / rhoa
+                            d_a += dif * svol[b]
+                            acc[b, 0] -= dif * vol_a
                         mu_ab = h * vdotr * inv_r2eta
                         pair_coef = pra + spr2[b]
                         if vdotr < 0.0:
@@ -205,22 +247,40 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                         acc[b, 1] += ma * fx
                         acc[b, 2] += ma * fz
                         amu = abs(mu_ab)
-                        if amu > mu_a:
-                            mu_a = amu
-                        if amu > acc[b, 3]:
-                            acc[b, 3] = amu
+                        mu_a = max(mu_a, amu)
+                        acc[b, 3] = max(acc[b, 3], amu)
                         if xsph > 0.0 and fluid_a and fluid_b:
                             wx = xsph * kernel_w(kid, q) * inv_h2 / (0.5 * (rhoa + rhob))
                             xu_a -= mb * wx * vx
                             xw_a -= mb * wx * vz
                             xu[b] += ma * wx * vx
                             xw[b] += ma * wx * vz
+                        if shifting:
+                            vol_b = svol[b]
+                            if fluid_a:
+                                divr_a -= vol_b * r2 * g
+                                if fluid_b:
+                                    gcx_a += vol_b * g * rx
+                                    gcz_a += vol_b * g * rz
+                                else:
+                                    shift[a, 3] = 1.0
+                            if fluid_b:
+                                shift[b, 2] -= vol_a * r2 * g
+                                if fluid_a:
+                                    shift[b, 0] -= vol_a * g * rx
+                                    shift[b, 1] -= vol_a * g * rz
+                                else:
+                                    shift[b, 3] = 1.0
                 acc[a, 0] += d_a
                 acc[a, 1] += ax_a
                 acc[a, 2] += az_a
                 acc[a, 3] = mu_a
                 xu[a] += xu_a
                 xw[a] += xw_a
+                if shifting:
+                    shift[a, 0] += gcx_a
+                    shift[a, 1] += gcz_a
+                    shift[a, 2] += divr_a
 
     for k in range(n):
         i = order[k]
@@ -235,6 +295,9 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
             xu_out[i] = xu[k]
             xw_out[i] = xw[k]
             mu_out[i] = acc[k, 3]
+            if shifting:
+                for col in range(4):
+                    shift_out[i, col] = shift[k, col]
     return npair
 
 
@@ -244,7 +307,7 @@ def shepard_density(n_owned, x, z, rho, mass, kind, gid,
     """Shepard filter of fluid density: rho_a = sum_b m_b W_ab / sum_b (m_b / rho_b) W_ab over
     fluid particles, the particle itself included (Colagrossi & Landrini 2003)."""
     n = x.size
-    order, cell_start = bin_particles(x, z, gid, x_origin, z_origin, cell_size, col_lo, ncols, nrows)
+    order, cell_start, _ = bin_particles(x, z, gid, kind, x_origin, z_origin, cell_size, col_lo, ncols, nrows)
     num = np.zeros(n)
     den = np.zeros(n)
     inv_h = 1.0 / h
@@ -290,6 +353,36 @@ def shepard_density(n_owned, x, z, rho, mass, kind, gid,
         i = order[k]
         if i < n_owned:
             rho_out[i] = num[k] / den[k] if kind[i] == FLUID else rho[i]
+
+
+@nb.njit(cache=True)
+def shift_particles(n, kind, u, w, shift, coefficient, h, dt, max_shift, surface_threshold, x, z):
+    """Particle shifting after Lind et al. (2012) with Skillen et al.'s (2013) diffusion coefficient,
+    as DualSPHysics does it: dr_a = -A h |v_a| dt grad C_a, in place on x, z.
+
+    A fluid particle with a boundary neighbour is not shifted (DualSPHysics' "ignore bound"
+    mode): the walls are denser than the fluid (staggered layers), so their concentration would
+    push fluid away from the bed. Near the free surface, where div r falls below the threshold,
+    no shift; above it the shift is scaled by (div r - threshold) / (2 - threshold), so it
+    fades in towards the surface instead of pulling surface particles out of the water. Each
+    component is capped at max_shift. Returns the largest shift applied."""
+    largest = 0.0
+    scale_span = 2.0 - surface_threshold
+    for i in range(n):
+        if kind[i] != FLUID or shift[i, 3] > 0.0:
+            continue
+        divr = shift[i, 2]
+        if divr < surface_threshold:
+            continue
+        magnitude = coefficient * h * math.sqrt(u[i] * u[i] + w[i] * w[i]) * dt
+        if scale_span > 0.0:
+            magnitude *= (divr - surface_threshold) / scale_span
+        dx = min(max(-magnitude * shift[i, 0], -max_shift), max_shift)
+        dz = min(max(-magnitude * shift[i, 1], -max_shift), max_shift)
+        x[i] += dx
+        z[i] += dz
+        largest = max(largest, math.sqrt(dx * dx + dz * dz))
+    return largest
 
 
 @nb.njit(cache=True)

@@ -32,8 +32,10 @@ def test_ghosts_and_migration_against_brute_force(ranks):
 @pytest.mark.timeout(400)
 def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run):
     """Sorted by global id, every field after ~650 steps (with 13 rebalances on the way) is
-    bitwise the same: the pair sums are independent of the decomposition by construction."""
+    bitwise the same: the pair sums are independent of the decomposition by construction.
+    Particle shifting is on, so its sums over neighbours are held to the same standard."""
     common = ["run/dam_break.toml", "--t-end", "0.05", "--set", "particles.dx=0.01", "--set",
+              "physics.shifting=2", "--set",
               "decomposition.rebalance_interval=50", "--set", "decomposition.imbalance_threshold=0.0",
               "--quiet"]
     states = {}

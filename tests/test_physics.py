@@ -9,7 +9,7 @@ from mpi4py import MPI
 from mpisph.config import load_case, parse_override
 from mpisph.kernels import KERNELS
 from mpisph.simulation import Simulation
-from mpisph.sph import FLUID, WALL, compute_rates, equation_of_state, time_step
+from mpisph.sph import FLUID, WALL, compute_rates, equation_of_state, shift_particles, time_step
 
 
 def _case(path, *sets):
@@ -42,7 +42,7 @@ def _pair_rates(xb, ub, rho_a=1000.0, rho_b=1000.0, alpha=0.1, kind_b=FLUID, fac
     b_coef = c0 * c0 * rho0 / gamma
     compute_rates(2, x, z, u, w, rho, mass, kind, gid, -1.0, -1.0, 2 * h, 0, int(2.0 / (2 * h)) + 2,
                   int(2.0 / (2 * h)) + 2, 0, h, 2.0, rho0, b_coef, gamma, c0, 9.81, alpha, factor, 0.0, 0.0,
-                  *out)
+                  False, *out, np.empty((0, 4)))
     return out, (h, c0, rho0, gamma, b_coef, mass[1])
 
 
@@ -122,6 +122,92 @@ def test_delta_sph_smooths_a_density_bump():
     volume = f["mass"] / f["rho"]
     fluid = f["kind"] == FLUID
     assert abs((volume * diffusion)[fluid].sum()) < 1e-12 * abs(volume[centre] * diffusion[centre])
+
+
+def _shifting_sums(jitter, seed=3, uniform_density=False):
+    """The shifting sums of the still-water tank with its fluid jittered by up to jitter * dx."""
+    case = _case("run/still_water.toml", "physics.shifting=2")
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    f = sim.fields
+    if uniform_density:
+        f["rho"][:] = case.physics.rho0
+    fluid = f["kind"] == FLUID
+    rng = np.random.default_rng(seed)
+    dx = case.particles.dx
+    f["x"][fluid] += rng.uniform(-jitter * dx, jitter * dx, fluid.sum())
+    f["z"][fluid] += rng.uniform(-jitter * dx, jitter * dx, fluid.sum())
+    return case, sim, f, sim.rates(f, shifting=True)["shift"]
+
+
+def test_shifting_sums_against_direct_numpy_sums():
+    """grad C, div r and the boundary flag against an all-pairs numpy computation, written
+    independently of the cell-list pair loop: equal to roundoff (1e-9 relative to the largest)."""
+    case, sim, f, shift = _shifting_sums(0.1)
+    h = case.h
+    kernel = KERNELS[case.particles.kernel]
+    rx = f["x"][:, None] - f["x"][None, :]
+    rz = f["z"][:, None] - f["z"][None, :]
+    r = np.hypot(rx, rz)
+    inside = (r < kernel.support * h) & (r > 0)
+    g = np.where(inside, kernel.g(np.where(inside, r / h, 1.0)) / h ** 4, 0.0)  # grad_a W_ab = r_ab g
+    vol = f["mass"] / f["rho"]
+    fluid = f["kind"] == FLUID
+    grad_x = (g * rx * vol[None, :] * fluid[None, :]).sum(axis=1)
+    grad_z = (g * rz * vol[None, :] * fluid[None, :]).sum(axis=1)
+    divr = -(g * r * r * vol[None, :]).sum(axis=1)
+    near_wall = (inside & ~fluid[None, :]).any(axis=1)
+    scale = np.abs(grad_x[fluid]).max()
+    assert np.allclose(shift[fluid, 0], grad_x[fluid], rtol=0, atol=1e-9 * scale)
+    assert np.allclose(shift[fluid, 1], grad_z[fluid], rtol=0, atol=1e-9 * scale)
+    assert np.allclose(shift[fluid, 2], divr[fluid], rtol=0, atol=1e-9 * 2)
+    assert np.array_equal(shift[fluid, 3] > 0, near_wall[fluid])
+
+
+def test_shifting_leaves_a_regular_lattice_alone_and_spares_surface_and_walls():
+    """On the unjittered lattice of equal volumes grad C vanishes in the interior (symmetric
+    neighbourhoods) and div r is about 2 (its continuum value in 2D); the top rows read as free
+    surface. (The hydrostatic start has a density gradient, hence a real grad C of ~1e-3 / h.)"""
+    case, sim, f, shift = _shifting_sums(0.0, uniform_density=True)
+    h, d, dx = case.h, case.geometry.water_depth, case.particles.dx
+    fluid = f["kind"] == FLUID
+    interior = fluid & (shift[:, 3] == 0) & (f["z"] < d - 2 * h - dx)
+    assert interior.sum() > 100
+    assert np.abs(shift[interior, :2]).max() * h < 1e-9
+    assert np.allclose(shift[interior, 2], 2.0, atol=0.05)  # the lattice sum, not the integral
+    top = fluid & (f["z"] > f["z"][fluid].max() - 0.5 * dx)
+    # (the corners of the top row see the side walls' volumes too; they are not shifted anyway)
+    assert np.all(shift[top & (shift[:, 3] == 0), 2] < case.physics.shifting_surface_threshold)
+    # every particle moving at 1 m/s: only the interior ones away from the surface may move
+    n = f["x"].size
+    x, z = f["x"].copy(), f["z"].copy()
+    shift_particles(n, f["kind"], np.ones(n), np.zeros(n), shift, 2.0, h, 1e-3, 0.1 * dx, 1.5, x, z)
+    moved = (x != f["x"]) | (z != f["z"])
+    assert not moved[top].any() and not moved[fluid & (shift[:, 3] > 0)].any() and not moved[~fluid].any()
+
+
+def test_shifting_moves_a_displaced_particle_back_towards_its_site():
+    """Fick's law on particles (Lind et al. 2012): a particle pushed off its lattice site has more
+    neighbours on the side it moved to, so grad C points there and the shift points back; the
+    shift is along the displacement to within 10 degrees (the lattice is not isotropic)."""
+    case = _case("run/still_water.toml", "physics.shifting=2")
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    f = sim.fields
+    dx, h = case.particles.dx, case.h
+    fluid = np.flatnonzero(f["kind"] == FLUID)
+    centre = fluid[np.argmin(np.hypot(f["x"][fluid] - 0.5, f["z"][fluid] - 0.2))]
+    for angle in (0.0, 0.7, 2.0, 4.0):
+        g = {k: v.copy() for k, v in f.items()}
+        offset = 0.2 * dx * np.array([math.cos(angle), math.sin(angle)])
+        g["x"][centre] += offset[0]
+        g["z"][centre] += offset[1]
+        shift = sim.rates(g, shifting=True)["shift"]
+        x, z = g["x"].copy(), g["z"].copy()
+        n = x.size
+        shift_particles(n, g["kind"], np.ones(n), np.zeros(n), shift, 2.0, h, 1e-3, 0.1 * dx, 1.5, x, z)
+        move = np.array([x[centre] - g["x"][centre], z[centre] - g["z"][centre]])
+        cosine = -(move @ offset) / (np.linalg.norm(move) * np.linalg.norm(offset))
+        assert cosine > math.cos(math.radians(10)), angle
+        assert np.linalg.norm(move) < np.linalg.norm(offset)  # it does not overshoot the site
 
 
 @pytest.mark.slow

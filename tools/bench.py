@@ -51,6 +51,7 @@ def worker(case_path, steps, warmup, sets):
         sim.step()
         if (k + 1) % max(1, warmup // 3) == 0:
             sim.balance()
+    sim.sample_gauges()  # compiles or loads the gauge kernels outside the timed steps
     first_step = time.perf_counter() - t0
     for k in sim.timers:
         sim.timers[k] = 0.0

@@ -30,10 +30,12 @@ DX_OVER_H = 0.022 / 0.0305
 # for what it leaves open (the paper's code family); CHOSEN is mpisph's choice for Test 1.
 PAPER = ["integrator.scheme=\"predictor_corrector\"", "physics.shepard_interval=30",
          "physics.boundary_viscosity_factor=1", "physics.delta=0", "physics.xsph=0",
-         "wavemaker.ramp_periods=2", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\""]
+         "wavemaker.ramp_periods=2", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\"",
+         "physics.shifting=0"]
 CHOSEN = ["integrator.scheme=\"symplectic\"", "physics.shepard_interval=0",
           "physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.xsph=0",
-          "wavemaker.ramp_periods=1", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\""]
+          "wavemaker.ramp_periods=1", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\"",
+          "physics.shifting=0"]
 VARIANTS = {
     "sphysics_like": PAPER + ["physics.xsph=0.5", "wavemaker.ramp_periods=0"],
     "paper_case": PAPER,
@@ -49,6 +51,8 @@ VARIANTS = {
     "chosen_wendland": CHOSEN + ["particles.kernel=\"wendland_c2\""],
     "recommended": CHOSEN + ["physics.alpha=0.01"],
     "recommended_dx_h_1.0377": CHOSEN + ["physics.alpha=0.01", "particles.h_over_dx=0.9637"],
+    "recommended_shifting": CHOSEN + ["physics.alpha=0.01", "physics.shifting=2"],
+    "paper_case_shifting": PAPER + ["physics.shifting=2"],
 }
 
 REFERENCE_X = 10.06
