@@ -4,8 +4,10 @@ The flume is cut along x into one strip per rank, strip r owning the particles w
 edges[r] <= x < edges[r + 1] (edges[0] = -inf, edges[-1] = +inf). Before each pair sum a rank
 receives ghost copies of its neighbours' particles that lie within the kernel support of its
 edges; strips are never narrower than that support, so ghosts only ever come from the two
-neighbouring ranks. Migration and rebalancing use one all-to-all, so a particle can move any
-number of strips at once.
+neighbouring ranks. In a step a particle moves a small fraction of h, so the migration after each
+step only talks to the two neighbours too; rebalancing moves edges by any distance and uses one
+all-to-all. Messages to neighbours are sent without waiting and received by probing for their
+size, so an exchange costs one message each way and no collective.
 """
 
 from __future__ import annotations
@@ -20,6 +22,8 @@ from .errors import CaseError, RunError
 
 TAG_GHOST_LEFT = 11
 TAG_GHOST_RIGHT = 12
+TAG_MIGRATE_LEFT = 21
+TAG_MIGRATE_RIGHT = 22
 
 # fields carried by ghosts and by migrating particles, packed as float64 columns
 GHOST_FIELDS = ("x", "z", "u", "w", "rho", "mass", "kind", "gid")
@@ -173,6 +177,48 @@ class Decomposition:
         self.timers["migration"] += MPI.Wtime() - t0
         return out
 
+    def _swap_with_neighbours(self, to_left, to_right, width: int, tags) -> np.ndarray:
+        """Send to_left / to_right (rows of width float64) to the neighbours and return what they
+        sent this rank, the right neighbour's rows first."""
+        tag_left, tag_right = tags
+        requests = []
+        for target, payload, tag in ((self.left, to_left, tag_left), (self.right, to_right, tag_right)):
+            if target != MPI.PROC_NULL:
+                requests.append(self.comm.Isend(payload, dest=target, tag=tag))
+        received = []
+        status = MPI.Status()
+        for source, tag in ((self.right, tag_left), (self.left, tag_right)):
+            if source != MPI.PROC_NULL:
+                self.comm.Probe(source=source, tag=tag, status=status)
+                buffer = np.empty((status.Get_count(MPI.DOUBLE) // width, width))
+                self.comm.Recv(buffer, source=source, tag=tag)
+                received.append(buffer)
+        MPI.Request.Waitall(requests)
+        return np.concatenate(received) if received else np.empty((0, width))
+
+    def migrate_step(self, fields: dict, step: int) -> dict:
+        """Migration after a step: particles only ever cross into a neighbouring strip."""
+        t0 = MPI.Wtime()
+        if self.size == 1:
+            return fields
+        names = tuple(fields)
+        dest = self.owner_of(fields["x"])
+        leaving = dest != self.rank
+        if np.any(np.abs(dest[leaving] - self.rank) > 1):
+            raise RunError(f"a particle crossed a whole strip in step {step}; the strips are at least a "
+                           f"kernel support wide, so it moved faster than the time step allows: the run "
+                           f"is unstable, lower integrator.cfl")
+        width = len(names)
+        to_left = pack(fields, names, dest == self.rank - 1) if self.left != MPI.PROC_NULL else None
+        to_right = pack(fields, names, dest == self.rank + 1) if self.right != MPI.PROC_NULL else None
+        arrived = unpack(self._swap_with_neighbours(to_left, to_right, width,
+                                                    (TAG_MIGRATE_LEFT, TAG_MIGRATE_RIGHT)),
+                         names, {n: fields[n].dtype for n in names})
+        if leaving.any() or arrived["x"].size:
+            fields = {n: np.concatenate([fields[n][~leaving], arrived[n]]) for n in names}
+        self.timers["migration"] += MPI.Wtime() - t0
+        return fields
+
     def exchange_ghosts(self, fields: dict) -> dict:
         """Ghost copies of the neighbours' particles within the kernel support of this strip."""
         t0 = MPI.Wtime()
@@ -183,20 +229,7 @@ class Decomposition:
         x = fields["x"]
         to_left = pack(fields, names, x < self.lo + self.support) if self.left != MPI.PROC_NULL else None
         to_right = pack(fields, names, x >= self.hi - self.support) if self.right != MPI.PROC_NULL else None
-        received = []
-        for target, source, payload, tag in ((self.left, self.right, to_left, TAG_GHOST_LEFT),
-                                             (self.right, self.left, to_right, TAG_GHOST_RIGHT)):
-            count_out = np.array([payload.shape[0] if payload is not None else 0], np.int64)
-            count_in = np.zeros(1, np.int64)
-            self.comm.Sendrecv(count_out, dest=target, sendtag=tag, recvbuf=count_in, source=source,
-                               recvtag=tag)
-            buffer = np.empty((int(count_in[0]), len(names)))
-            send = payload if payload is not None else np.empty((0, len(names)))
-            self.comm.Sendrecv(send, dest=target, sendtag=tag + 100, recvbuf=buffer, source=source,
-                               recvtag=tag + 100)
-            if source != MPI.PROC_NULL:
-                received.append(buffer)
-        ghosts = np.concatenate(received) if received else np.empty((0, len(names)))
+        ghosts = self._swap_with_neighbours(to_left, to_right, len(names), (TAG_GHOST_LEFT, TAG_GHOST_RIGHT))
         self.timers["halo"] += MPI.Wtime() - t0
         return unpack(ghosts, names, dtypes)
 
@@ -206,6 +239,14 @@ class Decomposition:
         local = np.asarray(values, dtype=np.float64)
         out = np.empty_like(local)
         self.comm.Allreduce(local, out, op=MPI.MIN)
+        return out
+
+    def gather_all(self, values) -> np.ndarray:
+        """Every rank's values, one row per rank, on every rank: one collective for checks that
+        need both sums and minima."""
+        local = np.asarray(values, dtype=np.float64)
+        out = np.empty((self.size, local.size))
+        self.comm.Allgather(local, out)
         return out
 
     def sum(self, values) -> np.ndarray:

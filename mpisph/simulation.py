@@ -193,6 +193,7 @@ class Simulation:
         self.fields = {k: np.ascontiguousarray(v[mine]) for k, v in particles.items()}
         self.output = None
         self._last_good = None
+        self._signal_seen = 0  # set by _check from every rank's signal flag
         if restart_from is not None:
             self._restore(restart_from)
         self._fault = self._parse_fault()
@@ -278,31 +279,49 @@ class Simulation:
         return state_is_bad(f["x"].size, f["x"], f["z"], f["u"], f["w"], f["rho"], self.rho0 * (1 - band),
                             self.rho0 * (1 + band))
 
-    def _check_state(self, signals: bool = True):
-        """Stop every rank together on a bad state anywhere (RunError) or a signal (Interrupted)."""
-        # the state is checked before the pair sums: the kernels are compiled assuming no NaN
-        # (fastmath), so a NaN in them gives nonsense such as a ZeroDivisionError, not a clean stop
-        status = self._status()
-        code = -(status * 100000 + self.rank + 1) if status else 0.0
-        flags = self.decomp.min([code, -float(self.stop.signum)])
-        if flags[0] < 0:
-            value = int(-flags[0])
+    def _check(self):
+        """Stop every rank together on a bad state anywhere (RunError), a particle count that does
+        not add up or too many particles lost; note a signal on any rank for the next step to stop
+        on (Interrupted). One collective for all.
+
+        It runs at the end of every step (and once before the first), so the state the next pair
+        sums see has passed it: the kernels are compiled assuming no NaN (fastmath), so a NaN in them
+        gives nonsense such as a ZeroDivisionError, not a clean stop. What passes is kept as the
+        state a failure later on checkpoints."""
+        f = self.fields
+        counts = [np.sum(f["kind"] == k) for k in (FLUID, WALL, PADDLE)]
+        rows = self.decomp.gather_all([self._status(), float(self.stop.signum)] + counts +
+                                      [getattr(self, "removed_local", 0)])
+        bad = np.flatnonzero(rows[:, 0])
+        if bad.size:
+            rank = int(bad[0])
             cause = {1: "a non-finite value (NaN or infinity) appeared",
-                     2: f"a density left rho0 * (1 +- {self.case.physics.density_band})"}[value // 100000]
-            raise RunError(f"{cause} on rank {value % 100000 - 1} at step {self.step_count}, "
+                     2: f"a density left rho0 * (1 +- {self.case.physics.density_band})"}[int(rows[rank, 0])]
+            raise RunError(f"{cause} on rank {rank} at step {self.step_count}, "
                            f"t = {self.t:.6f} s; the run is unstable: lower integrator.cfl or raise "
                            f"physics.coefsound")
-        if signals and flags[1] < 0:
-            raise Interrupted(int(-flags[1]), f"stopped by signal {int(-flags[1])} at step "
-                              f"{self.step_count}, t = {self.t:.6f} s")
+        total = rows[:, 2:].sum(axis=0)
+        self.removed = int(total[3])
+        expected = self.initial_counts - np.array([self.removed, 0, 0])
+        if not np.array_equal(total[:3].astype(np.int64), expected):
+            raise RunError(f"particle count mismatch after migration at step {self.step_count}: "
+                           f"{total[:3].astype(int).tolist()} by kind, expected {expected.tolist()}; "
+                           f"this is a bug in mpisph, please report it")
+        if self.removed > self.case.run.max_lost_fraction * self.initial_counts[0]:
+            raise RunError(f"{self.removed} fluid particles ({100 * self.removed / self.initial_counts[0]:.2f}%)"
+                           f" left the domain by step {self.step_count}, t = {self.t:.4f} s, more than "
+                           f"run.max_lost_fraction; the flow is escaping: raise the walls or check the case")
+        # a signal stops the run before the next step, once this step's gauges and output are out
+        self._signal_seen = int(rows[:, 1].max())
+        self._last_good = ({k: v.copy() for k, v in f.items()}, self.checkpoint_state())
 
     # -- one step --------------------------------------------------------------------------------
     def step(self):
         f = self.fields
         n = f["x"].size
-        self._check_state()
-        # what a failure later in this step checkpoints: the state that has just passed the checks
-        self._last_good = ({k: v.copy() for k, v in f.items()}, self.checkpoint_state())
+        if self._signal_seen:
+            raise Interrupted(self._signal_seen, f"stopped by signal {self._signal_seen} at step "
+                              f"{self.step_count}, t = {self.t:.6f} s")
         r0 = self.rates(f)
         dt_f, dt_cv = time_step(n, f["kind"], r0["ax"], r0["az"], r0["mu"], f["rho"], self.rho0, self.c0,
                                 self.gamma, self.h)
@@ -342,11 +361,11 @@ class Simulation:
         self._move_paddle(f, self.t)
         self.timers["integration"] += time.perf_counter() - t2
         self._remove_escaped()
-        self.fields = self.decomp.migrate(self.fields)
-        self._check_counts()
+        self.fields = self.decomp.migrate_step(self.fields, self.step_count)
         if self.step_count % self.case.decomposition.rebalance_interval == 0:
             self.balance()
         self._inject_fault()
+        self._check()
         return dt
 
     def balance(self):
@@ -364,22 +383,6 @@ class Simulation:
         if out.any():
             self.removed_local = getattr(self, "removed_local", 0) + int(out.sum())
             self.fields = {k: v[~out] for k, v in f.items()}
-
-    def _check_counts(self):
-        f = self.fields
-        counts = [np.sum(f["kind"] == k) for k in (FLUID, WALL, PADDLE)]
-        local = np.array(counts + [getattr(self, "removed_local", 0)], dtype=np.float64)
-        total = self.decomp.sum(local)
-        self.removed = int(total[3])
-        expected = self.initial_counts - np.array([self.removed, 0, 0])
-        if not np.array_equal(total[:3].astype(np.int64), expected):
-            raise RunError(f"particle count mismatch after migration at step {self.step_count}: "
-                           f"{total[:3].astype(int).tolist()} by kind, expected {expected.tolist()}; "
-                           f"this is a bug in mpisph, please report it")
-        if self.removed > self.case.run.max_lost_fraction * self.initial_counts[0]:
-            raise RunError(f"{self.removed} fluid particles ({100 * self.removed / self.initial_counts[0]:.2f}%)"
-                           f" left the domain by step {self.step_count}, t = {self.t:.4f} s, more than "
-                           f"run.max_lost_fraction; the flow is escaping: raise the walls or check the case")
 
     def shepard(self):
         t0 = time.perf_counter()
@@ -463,6 +466,7 @@ class Simulation:
             if output is not None and case.run.snapshot_interval > 0:
                 self._snapshot()
         try:
+            self._check()  # a restart or a case can start from a bad state too
             while self.t < case.run.t_end - 1e-12:
                 self._last_dt = self.step()
                 watchdog.beat()  # from the end of the first step on: that one compiles the kernels
@@ -485,7 +489,6 @@ class Simulation:
                         case.run.progress_interval:
                     self.progress(wall0, steps0)
                     last_progress = now
-            self._check_state(signals=False)  # the last step's result is checked too
         except RunError:
             if output is not None:
                 self._checkpoint(last_good=True)

@@ -46,6 +46,19 @@ for trial in range(20):
         if not set(close.tolist()) <= have:
             failures.append(f"trial {trial}: rank {rank} misses a neighbour of {i}")
             break
+    # the per-step migration: every particle moves by up to 0.9 supports, so many cross into the
+    # neighbouring strip and none past it; each keeps its own values
+    stepped = dict(fields, u=fields["gid"].astype(np.float64) * 0.5)
+    stepped["x"] = np.clip(fields["x"] + rng.uniform(-0.9 * support, 0.9 * support, fields["x"].size), 0.0, 2.0)
+    crossed = int(comm.allreduce(int(np.sum(d.owner_of(stepped["x"]) != rank))))
+    after = d.migrate_step(stepped, trial)
+    if not np.all(d.owner_of(after["x"]) == rank) or not np.array_equal(after["u"], after["gid"] * 0.5):
+        failures.append(f"trial {trial}: rank {rank} holds particles of another strip or mixed-up values "
+                        f"after the step migration")
+    step_gids = np.concatenate(comm.allgather(after["gid"]))
+    if step_gids.size != n or np.unique(step_gids).size != n or (size > 1 and crossed == 0):
+        failures.append(f"trial {trial}: after the step migration {step_gids.size} particles, "
+                        f"{np.unique(step_gids).size} distinct, expected {n} ({crossed} crossed)")
     # move everything, some particles across several strips, then migrate
     fields["x"] = np.clip(fields["x"] + rng.normal(0.0, 0.5, fields["x"].size), 0.0, 2.0)
     moved = d.migrate(fields)
