@@ -31,7 +31,6 @@ def worker(case_path, steps, warmup, sets):
     """Runs inside mpiexec: warm up, then time `steps` steps; rank 0 prints one JSON line."""
     import resource
 
-    import numpy as np
     from mpi4py import MPI
 
     from mpisph.config import load_case, parse_override
