@@ -167,3 +167,52 @@ def test_no_fluid_through_the_bed_or_the_paddle(short_flume_run):
     dx = case.particles.dx
     assert np.sum(fluid & (f["z"] < sim.domain.bed(f["x"]) - 0.5 * dx)) == 0 and sim.removed == 0
     assert np.all(f["x"][fluid] > sim.wavemaker.position(sim.t))
+
+
+RECOMMENDED = "run/depadova_test1_recommended.toml"
+
+
+@pytest.fixture(scope="module")
+def short_flume_recommended_run():
+    """The short flume with Test 1's recommended settings (Wendland C2 at dx/h = 0.6 and the rest)
+    at dx = 0.03 m, h = dx / 0.6, 8 s."""
+    case = load_case(RECOMMENDED, overrides=[parse_override(s) for s in SHORT_FLUME + [
+        "particles.dx=0.03", "particles.h=0.05", "run.snapshot_interval=0", "run.checkpoint_interval=0"]])
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    sim.run()
+    return case, sim
+
+
+def _heights_per_period(sim, case, periods=2):
+    """Crest-to-trough height at every gauge in each of the last whole periods: (periods, gauges)."""
+    rows = np.array(sim.gauge_rows)
+    t = rows[:, 0]
+    period = case.wavemaker.period
+    out = []
+    for j in range(periods):
+        start = sim.t - (periods - j) * period
+        inside = (t >= start - 1e-9) & (t < start + period - 1e-9)
+        out.append(np.ptp(rows[inside, 1:], axis=0))
+    return np.array(out)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+def test_recommended_settings_carry_the_wave(short_flume_recommended_run):
+    """Issue 5's first check on a short flume: the wave is carried without loss.
+
+    4 to 5 m from the paddle the height is within 5% of the height at 1.5 and 2 m (two depths out,
+    where the evanescent modes have died): linear theory loses nothing on a flat bed (the artificial
+    viscosity alpha = 0.01 takes 0.3% over these 3 m), and 5% is the first check's own tolerance.
+    Means over the last two periods and the gauges named, so that the beat of the free second
+    harmonic (a few per cent from gauge to gauge) averages out. Measured: 1% lost (the cubic spline
+    at dx/h = 0.7213 with the same settings: 4.7%). Not asserted: the height beside the paddle is
+    5.0% below Biesel's transfer function at this spacing (1% at the paper's dx in the full run,
+    docs/propagation.md), so the first check proper is made at full resolution only."""
+    case, sim = short_flume_recommended_run
+    heights = _heights_per_period(sim, case).mean(axis=0)
+    x = np.array(GAUGE_X)
+    near = heights[(x >= 1.5) & (x <= 2.0)].mean()
+    far = heights[(x >= 4.0) & (x <= 5.0)].mean()
+    assert far == pytest.approx(near, rel=0.05)
+    assert sim.removed == 0
