@@ -52,7 +52,8 @@ VARIANTS = {
     "recommended": CHOSEN + ["physics.alpha=0.01"],
     "recommended_dx_h_1.0377": CHOSEN + ["physics.alpha=0.01", "particles.h_over_dx=0.9637"],
     "recommended_shifting": CHOSEN + ["physics.alpha=0.01", "physics.shifting=2"],
-    "recommended_wendland": CHOSEN + ["physics.alpha=0.01", "particles.kernel=\"wendland_c2\""],
+    "recommended_wendland": CHOSEN + ["physics.alpha=0.01", "particles.kernel=\"wendland_c2\"",
+                                      "particles.h_over_dx=1.666667", "geometry.boundary_layers=8"],
     "paper_case_shifting": PAPER + ["physics.shifting=2"],
 }
 
