@@ -417,7 +417,10 @@ def dumps_toml(data: dict) -> str:
         if isinstance(v, bool):
             return "true" if v else "false"
         if isinstance(v, str):
-            return '"' + v.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n") + '"'
+            # TOML basic strings take no raw control characters: escape them all, as \uXXXX
+            return '"' + "".join("\\\\" if c == "\\" else '\\"' if c == '"' else
+                                 f"\\u{ord(c):04x}" if ord(c) < 0x20 or ord(c) == 0x7f else c
+                                 for c in v) + '"'
         if isinstance(v, float):
             return repr(v)
         if isinstance(v, (list, tuple)):

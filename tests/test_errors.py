@@ -482,3 +482,11 @@ def test_two_ranks_refuse_with_one_line_from_rank_0(tmp_path, case_id):
     proc = run_mpisph([case, "--out", tmp_path / "out", "--quiet", *extra], ranks=2, timeout=150)
     _assert_refused(proc, fragment)
     assert not (tmp_path / "out").exists()
+
+
+def test_control_characters_in_strings_survive_the_written_case():
+    """A case string with control characters (an escape, a tab, a newline) is written to case.toml
+    escaped, so the run's own case reads back (found by the mutation test above)."""
+    case = load_case("run/still_water.toml", overrides=[parse_override("case.description=\"a\\u001bb\\tc\\nd\"")])
+    assert case.case.description == "a\x1bb\tc\nd"
+    assert load_case(text=case.to_toml()).as_dict() == case.as_dict()
