@@ -205,9 +205,10 @@ class Decomposition:
         dest = self.owner_of(fields["x"])
         leaving = dest != self.rank
         if np.any(np.abs(dest[leaving] - self.rank) > 1):
-            raise RunError(f"a particle crossed a whole strip in step {step}; the strips are at least a "
-                           f"kernel support wide, so it moved faster than the time step allows: the run "
-                           f"is unstable, lower integrator.cfl")
+            # only this rank knows, and its neighbours already wait for its particles: end them all
+            self.abort(f"a particle crossed a whole strip in step {step}; the strips are at least a "
+                       f"kernel support wide, so it moved faster than the time step allows: the run "
+                       f"is unstable, lower integrator.cfl")
         width = len(names)
         to_left = pack(fields, names, dest == self.rank - 1) if self.left != MPI.PROC_NULL else None
         to_right = pack(fields, names, dest == self.rank + 1) if self.right != MPI.PROC_NULL else None
