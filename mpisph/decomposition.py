@@ -156,9 +156,7 @@ class Decomposition:
         t0 = MPI.Wtime()
         if self.size == 1:
             return fields
-        names = tuple(fields)
-        dest = self.owner_of(fields["x"])
-        leaving = dest != self.rank
+        names, dest, leaving = self._destinations(fields)
         if self.comm.allreduce(int(leaving.sum()), op=MPI.SUM) == 0:
             self.timers["migration"] += MPI.Wtime() - t0
             return fields
@@ -172,10 +170,20 @@ class Decomposition:
         recv = np.empty((int(recv_counts.sum()), width))
         self.comm.Alltoallv([send, send_counts * width, MPI.DOUBLE],
                             [recv, recv_counts * width, MPI.DOUBLE])
-        arrived = unpack(recv, names, {n: fields[n].dtype for n in names})
-        out = {n: np.concatenate([fields[n][~leaving], arrived[n]]) for n in names}
+        out = self._stay_and_arrive(fields, names, leaving, recv)
         self.timers["migration"] += MPI.Wtime() - t0
         return out
+
+    def _destinations(self, fields: dict):
+        """(field names, each particle's owning rank, whether it leaves this one)."""
+        dest = self.owner_of(fields["x"])
+        return tuple(fields), dest, dest != self.rank
+
+    @staticmethod
+    def _stay_and_arrive(fields: dict, names, leaving, received: np.ndarray) -> dict:
+        """The particles that stay, then the packed rows that arrived."""
+        arrived = unpack(received, names, {n: fields[n].dtype for n in names})
+        return {n: np.concatenate([fields[n][~leaving], arrived[n]]) for n in names}
 
     def _swap_with_neighbours(self, to_left, to_right, width: int, tags) -> np.ndarray:
         """Send to_left / to_right (rows of width float64) to the neighbours and return what they
@@ -201,9 +209,7 @@ class Decomposition:
         t0 = MPI.Wtime()
         if self.size == 1:
             return fields
-        names = tuple(fields)
-        dest = self.owner_of(fields["x"])
-        leaving = dest != self.rank
+        names, dest, leaving = self._destinations(fields)
         if np.any(np.abs(dest[leaving] - self.rank) > 1):
             # only this rank knows, and its neighbours already wait for its particles: end them all
             self.abort(f"a particle crossed a whole strip in step {step}; the strips are at least a "
@@ -212,11 +218,9 @@ class Decomposition:
         width = len(names)
         to_left = pack(fields, names, dest == self.rank - 1) if self.left != MPI.PROC_NULL else None
         to_right = pack(fields, names, dest == self.rank + 1) if self.right != MPI.PROC_NULL else None
-        arrived = unpack(self._swap_with_neighbours(to_left, to_right, width,
-                                                    (TAG_MIGRATE_LEFT, TAG_MIGRATE_RIGHT)),
-                         names, {n: fields[n].dtype for n in names})
-        if leaving.any() or arrived["x"].size:
-            fields = {n: np.concatenate([fields[n][~leaving], arrived[n]]) for n in names}
+        received = self._swap_with_neighbours(to_left, to_right, width, (TAG_MIGRATE_LEFT, TAG_MIGRATE_RIGHT))
+        if leaving.any() or received.shape[0]:
+            fields = self._stay_and_arrive(fields, names, leaving, received)
         self.timers["migration"] += MPI.Wtime() - t0
         return fields
 
