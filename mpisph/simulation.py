@@ -313,7 +313,18 @@ class Simulation:
                            f"run.max_lost_fraction; the flow is escaping: raise the walls or check the case")
         # a signal stops the run before the next step, once this step's gauges and output are out
         self._signal_seen = int(rows[:, 1].max())
-        self._last_good = ({k: v.copy() for k, v in f.items()}, self.checkpoint_state())
+        self._keep_last_good(f)
+
+    def _keep_last_good(self, f):
+        """Copy the state into the last-good buffers, reusing them while the particle count holds:
+        a fresh copy each step (page faults on 3 MB) was 5% of a step."""
+        kept = self._last_good[0] if self._last_good else {}
+        for k, v in f.items():
+            if k in kept and kept[k].shape == v.shape and kept[k].dtype == v.dtype:
+                np.copyto(kept[k], v)
+            else:
+                kept[k] = v.copy()
+        self._last_good = (kept, self.checkpoint_state())
 
     # -- one step --------------------------------------------------------------------------------
     def step(self):

@@ -80,13 +80,22 @@ def bin_particles(x, z, gid, kind, x_origin, z_origin, cell_size, col_lo, ncols,
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
+def tait_powers(ratio, gamma):
+    """(ratio^gamma, ratio^((gamma - 1)/2)); by multiplication for the usual gamma = 7, where two
+    calls of pow per particle were 7% of a pair sum."""
+    if gamma == 7.0:
+        cube = ratio * ratio * ratio
+        return cube * cube * ratio, cube
+    return ratio ** gamma, ratio ** (0.5 * (gamma - 1.0))
+
+
+@nb.njit(cache=True, fastmath=FASTMATH)
 def equation_of_state(rho, rho0, b_coef, gamma, c0, p, c):
     """Tait: P = B ((rho/rho0)^gamma - 1), c = c0 (rho/rho0)^((gamma-1)/2) (Monaghan 1994)."""
-    half = 0.5 * (gamma - 1.0)
     for i in range(rho.size):
-        ratio = rho[i] / rho0
-        p[i] = b_coef * (ratio ** gamma - 1.0)
-        c[i] = c0 * ratio ** half
+        power, root = tait_powers(rho[i] / rho0, gamma)
+        p[i] = b_coef * (power - 1.0)
+        c[i] = c0 * root
 
 
 @nb.njit(cache=True, fastmath=FASTMATH)
@@ -391,13 +400,12 @@ def time_step(n, kind, ax, az, mu, rho, rho0, c0, gamma, h):
     Returns (dt_force, dt_cv); inf where this rank holds no particle."""
     dt_f = np.inf
     dt_cv = np.inf
-    half = 0.5 * (gamma - 1.0)
     for i in range(n):
         if kind[i] == FLUID:
             f = math.sqrt(ax[i] * ax[i] + az[i] * az[i])
             if f > 0.0:
                 dt_f = min(dt_f, math.sqrt(h / f))
-        c = c0 * (rho[i] / rho0) ** half
+        c = c0 * tait_powers(rho[i] / rho0, gamma)[1]
         dt_cv = min(dt_cv, h / (c + mu[i]))
     return dt_f, dt_cv
 
