@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ctypes
 import json
 import math
 import os
@@ -27,6 +28,25 @@ GAUGE_ROWS_PER_FLUSH = 250
 FAULT_ENV = "MPISPH_TEST_FAULT"  # test-only fault injection: "kind:rank:step"
 FAULT_KINDS = ("exception", "nan", "density", "escape", "sigterm", "sigkill", "hang",
                "sigkill_in_write")  # the last one is injected by output.py, halfway through a write
+
+
+def keep_freed_memory() -> bool:
+    """Ask glibc's malloc to keep freed blocks for reuse instead of handing them back to the system.
+
+    Every pair sum allocates a few dozen arrays of one number per particle. glibc returns blocks of
+    that size to the kernel when they are freed (its mmap threshold and heap trimming), so each new
+    one page-faults in freshly zeroed pages: a 2-rank Test 1 run took 83 million page faults and 5%
+    of its time in the kernel, and one rank ran 20% faster without them (docs/performance.md). The
+    cost is that a process keeps its peak heap, which is what the memory figures report anyway.
+    Elsewhere than glibc (macOS, musl) nothing is changed."""
+    try:
+        libc = ctypes.CDLL("libc.so.6")
+        mallopt = libc.mallopt
+    except (OSError, AttributeError):
+        return False
+    m_trim_threshold, m_mmap_threshold = -1, -3
+    # 32 MB is glibc's largest mmap threshold: blocks above it (arrays of 4 million doubles) still map
+    return bool(mallopt(m_mmap_threshold, 32 << 20)) and bool(mallopt(m_trim_threshold, 1 << 30))
 
 
 @nb.njit(cache=True)
@@ -148,6 +168,7 @@ class Simulation:
     def __init__(self, case, comm, run_dir: Path | None, log=print, restart_from: Path | None = None):
         self.case = case
         self.log = log
+        keep_freed_memory()
         self.run_dir = run_dir
         self.kernel = KERNELS[case.particles.kernel]
         self.h = case.h
