@@ -36,9 +36,9 @@ def keep_freed_memory() -> bool:
     Every pair sum allocates a few dozen arrays of one number per particle. glibc returns blocks of
     that size to the kernel when they are freed (its mmap threshold and heap trimming), so each new
     one page-faults in freshly zeroed pages: a 2-rank Test 1 run took 83 million page faults and 5%
-    of its time in the kernel, and one rank ran 20% faster without them (docs/performance.md). The
-    cost is that a process keeps its peak heap, which is what the memory figures report anyway.
-    Elsewhere than glibc (macOS, musl) nothing is changed."""
+    of its time in the kernel, and without them one rank runs 14% faster, two 47%
+    (docs/performance.md). The cost is that a process keeps its peak heap, which is what the memory
+    figures report anyway. Elsewhere than glibc (macOS, musl) nothing is changed."""
     try:
         libc = ctypes.CDLL("libc.so.6")
         mallopt = libc.mallopt
@@ -338,7 +338,7 @@ class Simulation:
 
     def _keep_last_good(self, f):
         """Copy the state into the last-good buffers, reusing them while the particle count holds:
-        a fresh copy each step (page faults on 3 MB) was 5% of a step."""
+        a fresh copy of every field each step was 2-5% of a step."""
         kept = self._last_good[0] if self._last_good else {}
         for k, v in f.items():
             if k in kept and kept[k].shape == v.shape and kept[k].dtype == v.dtype:

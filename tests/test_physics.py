@@ -27,6 +27,16 @@ def test_equation_of_state_by_hand():
     assert c[0] == pytest.approx(20.0 * 1.030301, rel=1e-12)
 
 
+def test_equation_of_state_other_gamma():
+    """gamma = 7 takes a multiplication path; any other gamma the general powers (by hand, gamma =
+    1.4: P = B (1.01^1.4 - 1), c = c0 1.01^0.2)."""
+    rho = np.array([1010.0])
+    p, c = np.empty(1), np.empty(1)
+    equation_of_state(rho, 1000.0, 1000.0, 1.4, 20.0, p, c)
+    assert p[0] == pytest.approx(1000.0 * (1.01 ** 1.4 - 1.0), rel=1e-12)
+    assert c[0] == pytest.approx(20.0 * 1.01 ** 0.2, rel=1e-12)
+
+
 def _pair_rates(xb, ub, rho_a=1000.0, rho_b=1000.0, alpha=0.1, kind_b=FLUID, factor=1.0):
     """compute_rates on two particles: a at the origin at rest, b at xb moving with ub."""
     h, c0, rho0, gamma = 0.02, 20.0, 1000.0, 7.0
