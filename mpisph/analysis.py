@@ -321,6 +321,17 @@ def _crest_to_trough(eta: np.ndarray) -> np.ndarray:
     return np.where(wet.any(axis=0), top - bottom, np.nan)
 
 
+def heights_per_period(t: np.ndarray, eta: np.ndarray, period: float, end: float, periods: int) -> np.ndarray:
+    """Crest-to-trough height of each column of eta (samples down, places across) in each of the
+    `periods` whole periods that end at `end`, earliest first: shape (periods, columns)."""
+    out = np.full((periods, eta.shape[1]), np.nan)
+    for j in range(periods):
+        start = end - (periods - j) * period
+        rows = (t >= start - TIME_TOL) & (t <= start + period + TIME_TOL)
+        out[j] = _crest_to_trough(eta[rows])
+    return out
+
+
 def height_profile(run_dir, window=None):
     """(x, mean height, per-period heights) along the flume from profile.csv.
 
@@ -341,11 +352,9 @@ def height_profile(run_dir, window=None):
         first, end = check_window(run, window)
         settled = np.full(run.profile_x.size, -np.inf)
     n = _whole_periods(first, end, period)
-    per_period = np.full((n, run.profile_x.size), np.nan)
-    for j in range(n):
-        start = end - (n - j) * period
-        rows = (t >= start - TIME_TOL) & (t <= start + period + TIME_TOL)
-        per_period[j] = np.where(start >= settled - TIME_TOL, _crest_to_trough(run.profile_eta[rows]), np.nan)
+    per_period = heights_per_period(t, run.profile_eta, period, end, n)
+    starts = end - (n - np.arange(n)) * period
+    per_period[starts[:, None] < settled[None, :] - TIME_TOL] = np.nan
     counted = np.isfinite(per_period).sum(axis=0)
     mean = np.where(counted > 0, np.nansum(per_period, axis=0) / np.maximum(counted, 1), np.nan)
     return run.profile_x.copy(), mean, per_period

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from mpi4py import MPI
 
+from mpisph.analysis import heights_per_period
 from mpisph.config import load_case, parse_override
 from mpisph.errors import CaseError
 from mpisph.geometry import build
@@ -183,19 +184,6 @@ def short_flume_recommended_run():
     return case, sim
 
 
-def _heights_per_period(sim, case, periods=2):
-    """Crest-to-trough height at every gauge in each of the last whole periods: (periods, gauges)."""
-    rows = np.array(sim.gauge_rows)
-    t = rows[:, 0]
-    period = case.wavemaker.period
-    out = []
-    for j in range(periods):
-        start = sim.t - (periods - j) * period
-        inside = (t >= start - 1e-9) & (t < start + period - 1e-9)
-        out.append(np.ptp(rows[inside, 1:], axis=0))
-    return np.array(out)
-
-
 @pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_recommended_settings_carry_the_wave(short_flume_recommended_run):
@@ -210,7 +198,8 @@ def test_recommended_settings_carry_the_wave(short_flume_recommended_run):
     5.0% below Biesel's transfer function at this spacing (1% at the paper's dx in the full run,
     docs/propagation.md), so the first check proper is made at full resolution only."""
     case, sim = short_flume_recommended_run
-    heights = _heights_per_period(sim, case).mean(axis=0)
+    rows = np.array(sim.gauge_rows)
+    heights = heights_per_period(rows[:, 0], rows[:, 1:], case.wavemaker.period, sim.t, 2).mean(axis=0)
     x = np.array(GAUGE_X)
     near = heights[(x >= 1.5) & (x <= 2.0)].mean()
     far = heights[(x >= 4.0) & (x <= 5.0)].mean()
