@@ -163,6 +163,7 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
     diffusion = 2.0 * delta * h * c0
     hydro = rho0 * gravity / (c0 * c0)
     npair = 0
+    neighbour = np.empty(n, np.int64)  # the candidates of one particle inside the support
 
     for cx in range(ncols):
         for cz in range(nrows):
@@ -219,12 +220,20 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                             continue
                         j0 = cell_start[(cx + 1) * nrows + row]
                         j1 = fluid_end[(cx + 1) * nrows + row]
+                    # collect the candidates inside the support first, without a branch: in a
+                    # flowing state about a third pass, unpredictably, and the mispredicted
+                    # branch cost more than the pair terms (late Test 1 state: 13.0 -> 9.4 ms)
+                    inside = 0
                     for b in range(j0, j1):
                         rx = xa - sx[b]
                         rz = za - sz[b]
+                        neighbour[inside] = b
+                        inside += 1 if rx * rx + rz * rz < support2 else 0
+                    for slot in range(inside):
+                        b = neighbour[slot]
+                        rx = xa - sx[b]
+                        rz = za - sz[b]
                         r2 = rx * rx + rz * rz
-                        if r2 >= support2:
-                            continue
                         fluid_b = skind[b] == FLUID
                         if not (fluid_a or fluid_b) or (ghost_a and sghost[b]):
                             continue
@@ -246,9 +255,11 @@ def compute_rates(n_owned, x, z, u, w, rho, mass, kind, gid,
                             acc[b, 0] -= dif * vol_a
                         mu_ab = h * vdotr * inv_r2eta
                         pair_coef = pra + spr2[b]
-                        if vdotr < 0.0:
-                            alpha_ab = alpha if (fluid_a and fluid_b) else alpha * boundary_viscosity_factor
-                            pair_coef -= alpha_ab * (ca + sc[b]) * mu_ab / (rhoa + rhob)
+                        # approaching pairs only (v.r < 0), by min() rather than a branch that
+                        # half the pairs take at random; bitwise the same as the branch
+                        alpha_ab = alpha if (fluid_a and fluid_b) else alpha * boundary_viscosity_factor
+                        approach = h * min(vdotr, 0.0) * inv_r2eta
+                        pair_coef -= alpha_ab * (ca + sc[b]) * approach / (rhoa + rhob)
                         fx = pair_coef * g * rx
                         fz = pair_coef * g * rz
                         ax_a -= mb * fx

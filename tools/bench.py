@@ -1,7 +1,8 @@
 """Benchmark: a case for a fixed number of steps after a warm-up, on 1 and 2 (or more) ranks.
 
     python tools/bench.py [CASE.toml] [--steps 200] [--warmup 30] [--ranks 1,2] [--json out.json]
-                          [--set section.key=value ...] [--yardstick PATH] [--no-compile-times]
+                          [--set section.key=value ...] [--from RUN_DIR] [--yardstick PATH]
+                          [--no-compile-times]
 
 Prints per rank count: particles, neighbours per particle, particle-steps per second, pair
 interactions per second, the time split (neighbour search and forces, integration, halo exchange,
@@ -9,6 +10,11 @@ migration, gauges, output), peak memory per rank, and the parallel efficiency; t
 mpisph's force evaluations per second on one rank to the yardstick's (../shared/calibration/
 pairbench.py, run in the same session: these machines are noisy, so speed is quoted as a ratio), and
 the Numba compile time cold (empty cache) and cached. Writes the same as JSON with --json.
+
+By default the steps start from the case's still water. --from RUN_DIR starts them from the last
+checkpoint of a run of the same case instead: a wave train in the flume costs per pair up to twice
+what still water does (less predictable branches, more neighbours), and a long run spends nearly
+all its steps there.
 """
 
 from __future__ import annotations
@@ -27,7 +33,7 @@ DEFAULT_CASE = ROOT / "run" / "depadova_test1.toml"
 DEFAULT_YARDSTICK = ROOT.parent / "shared" / "calibration" / "pairbench.py"
 
 
-def worker(case_path, steps, warmup, sets):
+def worker(case_path, steps, warmup, sets, start_from=None):
     """Runs inside mpiexec: warm up, then time `steps` steps; rank 0 prints one JSON line."""
     import resource
 
@@ -39,7 +45,8 @@ def worker(case_path, steps, warmup, sets):
     comm = MPI.COMM_WORLD
     t_import = time.perf_counter()
     case = load_case(case_path, overrides=[parse_override(s) for s in sets])
-    sim = Simulation(case, comm, None, log=lambda m: None)
+    sim = Simulation(case, comm, None, log=lambda m: None,
+                     restart_from=Path(start_from) if start_from else None)
     fields = sim.fields
     t0 = time.perf_counter()
     sim.rates(fields)  # compiles or loads every kernel of the step
@@ -95,6 +102,8 @@ def run_ranks(ranks, args, env):
     mpiexec = Path(sys.executable).parent / "mpiexec"
     cmd = [sys.executable, __file__, "--worker", str(args.case), "--steps", str(args.steps), "--warmup",
            str(args.warmup)] + sum((["--set", s] for s in args.set), [])
+    if args.start_from:
+        cmd += ["--from", str(args.start_from)]
     if ranks > 1 or mpiexec.exists():
         cmd = [str(mpiexec) if mpiexec.exists() else "mpiexec", "-n", str(ranks)] + cmd
     t0 = time.perf_counter()
@@ -145,18 +154,23 @@ def main(argv=None):
     p.add_argument("--warmup", type=int, default=30)
     p.add_argument("--ranks", default="1,2")
     p.add_argument("--set", action="append", default=[])
+    p.add_argument("--from", dest="start_from", metavar="RUN_DIR",
+                   help="start from the last checkpoint of this run of the case (default: still water)")
     p.add_argument("--json")
     p.add_argument("--yardstick", default=str(DEFAULT_YARDSTICK))
     p.add_argument("--no-compile-times", action="store_true")
     p.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     args = p.parse_args(argv)
     if args.worker:
-        worker(args.case, args.steps, args.warmup, args.set)
+        worker(args.case, args.steps, args.warmup, args.set, args.start_from)
         return
     if not Path(args.case).is_file():
         sys.exit(f"mpisph: error: case file '{args.case}' does not exist; give a .toml file from run/")
+    if args.start_from and not (Path(args.start_from) / "checkpoints").is_dir():
+        sys.exit(f"mpisph: error: --from {args.start_from} holds no checkpoints/; give the directory of a "
+                 f"run of this case that wrote checkpoints (run.checkpoint_interval > 0)")
     ranks = [int(r) for r in args.ranks.split(",")]
-    results = {"case": str(args.case), "sets": args.set, "host_cpus": os.cpu_count(),
+    results = {"case": str(args.case), "sets": args.set, "from": args.start_from, "host_cpus": os.cpu_count(),
                "date": time.strftime("%Y-%m-%d %H:%M"), "runs": []}
     stick = yardstick(args.yardstick) if Path(args.yardstick).is_file() else None
     for r in ranks:
