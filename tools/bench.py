@@ -147,6 +147,23 @@ def yardstick(path, reps=20):
     return json.loads(line[10:])
 
 
+def check_start_state(case_path: Path, run_dir: Path) -> None:
+    """--from must name a run with checkpoints whose particles the case would build: the same
+    geometry and particle keys (physics keys may differ, to time another setting from a flowing state)."""
+    from mpisph.config import load_case
+    from mpisph.output import has_checkpoint
+
+    if not (run_dir / "case.toml").is_file() or not has_checkpoint(run_dir):
+        sys.exit(f"mpisph: error: --from {run_dir} holds no case.toml and complete checkpoint; give the "
+                 f"directory of a run that wrote checkpoints (run.checkpoint_interval > 0)")
+    ours, theirs = load_case(case_path).as_dict(), load_case(run_dir / "case.toml").as_dict()
+    differ = [f"{sec}.{key}" for sec in ("geometry", "particles") for key in ours[sec]
+              if ours[sec][key] != theirs[sec].get(key)]
+    if differ:
+        sys.exit(f"mpisph: error: --from {run_dir} is a run of another flume or particle set "
+                 f"({', '.join(differ)} differ from {case_path}); give that run's case file")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("case", nargs="?", default=str(DEFAULT_CASE))
@@ -166,9 +183,8 @@ def main(argv=None):
         return
     if not Path(args.case).is_file():
         sys.exit(f"mpisph: error: case file '{args.case}' does not exist; give a .toml file from run/")
-    if args.start_from and not (Path(args.start_from) / "checkpoints").is_dir():
-        sys.exit(f"mpisph: error: --from {args.start_from} holds no checkpoints/; give the directory of a "
-                 f"run of this case that wrote checkpoints (run.checkpoint_interval > 0)")
+    if args.start_from:
+        check_start_state(Path(args.case), Path(args.start_from))
     ranks = [int(r) for r in args.ranks.split(",")]
     results = {"case": str(args.case), "sets": args.set, "from": args.start_from, "host_cpus": os.cpu_count(),
                "date": time.strftime("%Y-%m-%d %H:%M"), "runs": []}
