@@ -1,6 +1,6 @@
 """What damps the wave: run the Test 1 flume with one setting changed at a time.
 
-    python tools/propagation_study.py [--dx 0.022] [--t-end 20] [--ranks 2] [--out DIR]
+    python tools/propagation_study.py [--dx 0.022] [--t-end 24] [--ranks 2] [--out DIR]
                                       [--only NAME,NAME] [--jobs 1]
 
 Each variant is the paper-stated Test 1 case (run/depadova_test1.toml) with the overrides listed in
@@ -174,7 +174,8 @@ def write_outputs(rows, run_dirs, out: Path):
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--dx", type=float, default=0.022)
-    p.add_argument("--t-end", type=float, default=20.0)
+    # 24 s, not the paper's 20: the train is steady at section 47 only from 19.9 s (docs/propagation.md)
+    p.add_argument("--t-end", type=float, default=24.0)
     p.add_argument("--ranks", type=int, default=2)
     p.add_argument("--out", default="runs/propagation")
     p.add_argument("--only", default="")
