@@ -89,9 +89,7 @@ def _prepare(args, comm):
 
 def _check_restart_changes(stored, case, run_dir: Path) -> None:
     """A restart continues the same physics: only [run] keys (t_end, intervals) may change."""
-    before, after = stored.as_dict(), case.as_dict()
-    changed = [f"{sec}.{key}" for sec in after if sec != "run" for key in after[sec]
-               if after[sec][key] != before[sec][key]]
+    changed = case.keys_differing_from(stored, [sec for sec in case.as_dict() if sec != "run"])
     if changed:
         raise CaseError(f"--restart {run_dir}: only run.* keys may change on a restart, not "
                         f"{', '.join(changed)}; start a new run with --out for other settings")

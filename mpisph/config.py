@@ -205,6 +205,11 @@ class Case:
     def to_toml(self) -> str:
         return dumps_toml(self.as_dict())
 
+    def keys_differing_from(self, other: "Case", sections) -> list[str]:
+        """'section.key' for each key of the given sections whose value differs in other."""
+        ours, theirs = self.as_dict(), other.as_dict()
+        return [f"{sec}.{key}" for sec in sections for key in ours[sec] if ours[sec][key] != theirs[sec].get(key)]
+
     # derived quantities used throughout
     @property
     def h(self) -> float:

@@ -156,9 +156,7 @@ def check_start_state(case_path: Path, run_dir: Path) -> None:
     if not (run_dir / "case.toml").is_file() or not has_checkpoint(run_dir):
         sys.exit(f"mpisph: error: --from {run_dir} holds no case.toml and complete checkpoint; give the "
                  f"directory of a run that wrote checkpoints (run.checkpoint_interval > 0)")
-    ours, theirs = load_case(case_path).as_dict(), load_case(run_dir / "case.toml").as_dict()
-    differ = [f"{sec}.{key}" for sec in ("geometry", "particles") for key in ours[sec]
-              if ours[sec][key] != theirs[sec].get(key)]
+    differ = load_case(case_path).keys_differing_from(load_case(run_dir / "case.toml"), ("geometry", "particles"))
     if differ:
         sys.exit(f"mpisph: error: --from {run_dir} is a run of another flume or particle set "
                  f"({', '.join(differ)} differ from {case_path}); give that run's case file")
