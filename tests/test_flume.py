@@ -191,12 +191,13 @@ def test_recommended_settings_carry_the_wave(short_flume_recommended_run):
 
     4 to 5 m from the paddle the height is within 5% of the height at 1.5 and 2 m (two depths out,
     where the evanescent modes have died): linear theory loses nothing on a flat bed (the artificial
-    viscosity alpha = 0.01 takes 0.3% over these 3 m), and 5% is the first check's own tolerance.
-    Means over the last two periods and the gauges named, so that the beat of the free second
-    harmonic (a few per cent from gauge to gauge) averages out. Measured: 1% lost (the cubic spline
-    at dx/h = 0.7213 with the same settings: 4.7%). Not asserted: the height beside the paddle is
-    5.0% below Biesel's transfer function at this spacing (1% at the paper's dx in the full run,
-    docs/propagation.md), so the first check proper is made at full resolution only."""
+    viscosity alpha = 0.002 takes under 0.1% over these 3 m), and 5% is the first check's own
+    tolerance. Means over the last two periods and the gauges named, so that the beat of the free
+    second harmonic (a few per cent from gauge to gauge) averages out. Measured: 1.0% gained (with
+    alpha = 0.01, 1% lost; the cubic spline at dx/h = 0.7213 with alpha = 0.01: 4.7% lost). Not
+    asserted: the height beside the paddle is 5.0% below Biesel's transfer function at this spacing
+    (1% at the paper's dx in the full run, docs/propagation.md), so the first check proper is made
+    at full resolution only."""
     case, sim = short_flume_recommended_run
     rows = np.array(sim.gauge_rows)
     heights = heights_per_period(rows[:, 0], rows[:, 1:], case.wavemaker.period, sim.t, 2).mean(axis=0)

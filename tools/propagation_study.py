@@ -1,11 +1,12 @@
 """What damps the wave: run the Test 1 flume with one setting changed at a time.
 
     python tools/propagation_study.py [--dx 0.022] [--t-end 24] [--ranks 2] [--out DIR]
-                                      [--only NAME,NAME] [--jobs 1]
+                                      [--only NAME,NAME] [--jobs 1] [--window T0 T1]
 
 Each variant is the paper-stated Test 1 case (run/depadova_test1.toml) with the overrides listed in
-VARIANTS; h follows dx at the paper's dx/h = 0.7213. For each variant the table gives the wave
-height at the reference point (0.5 m offshore of section 76), at sections 76 and 55, the largest
+VARIANTS; h follows dx at the paper's dx/h = 0.7213 unless the variant sets h_over_dx. For each
+variant the table gives the decay rate of the height on the flat part, the wave height
+at the reference point (0.5 m offshore of section 76), at sections 76 and 55, the largest
 height and where it stands (the breaking point when the wave breaks), the cost (steps, wall time)
 and whether the run stayed stable. Writes DIR/propagation.md, DIR/propagation.csv and
 DIR/height_profiles.png (all variants on one plot). A variant that already ran in DIR is reused.
@@ -36,6 +37,10 @@ CHOSEN = ["integrator.scheme=\"symplectic\"", "physics.shepard_interval=0",
           "physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.xsph=0",
           "wavemaker.ramp_periods=1", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\"",
           "physics.shifting=0"]
+# run/depadova_test1_recommended.toml as overrides of the Test 1 file.
+# (h/dx as the file's h over its dx, so that at dx = 0.022 m the variant has the file's h exactly)
+RECOMMENDED = CHOSEN + ["particles.kernel=\"wendland_c2\"", f"particles.h_over_dx={0.036667 / 0.022!r}",
+                        "geometry.boundary_layers=8", "physics.alpha=0.002", "wavemaker.stroke=0.131"]
 VARIANTS = {
     "sphysics_like": PAPER + ["physics.xsph=0.5", "wavemaker.ramp_periods=0"],
     "paper_case": PAPER,
@@ -55,9 +60,22 @@ VARIANTS = {
     "recommended_wendland": CHOSEN + ["physics.alpha=0.01", "particles.kernel=\"wendland_c2\"",
                                       "particles.h_over_dx=1.666667", "geometry.boundary_layers=8"],
     "paper_case_shifting": PAPER + ["physics.shifting=2"],
+    # The same levers, one at a time, on the scheme that carries the wave
+    # (run/depadova_test1_recommended.toml): with the cubic spline at dx/h = 0.7213 the particle
+    # noise damps the wave whatever else is set, so the levers can only show on this one.
+    "recommended_file": RECOMMENDED,
+    "rec_alpha_0.01": RECOMMENDED + ["physics.alpha=0.01"],
+    "rec_boundary_viscosity": RECOMMENDED + ["physics.boundary_viscosity_factor=1"],
+    "rec_predictor_corrector": RECOMMENDED + ["integrator.scheme=\"predictor_corrector\""],
+    "rec_shepard_not_delta": RECOMMENDED + ["physics.delta=0", "physics.shepard_interval=30"],
+    "rec_no_delta": RECOMMENDED + ["physics.delta=0"],
+    "rec_coefsound_15": RECOMMENDED + ["physics.coefsound=15"],
+    "rec_ramp_2": RECOMMENDED + ["wavemaker.ramp_periods=2"],
+    "rec_shifting": RECOMMENDED + ["physics.shifting=2"],
 }
 
 REFERENCE_X = 10.06
+DECAY_FROM_X, DECAY_TO_X = 1.0, 10.0
 SECTIONS = {"76": 10.56, "55": 19.80, "49": 22.44}
 
 
@@ -83,9 +101,12 @@ def run_variant(name, sets, args, out: Path):
     return run_dir
 
 
-def last_periods(run_dir: Path, count: int = 2):
-    """The last `count` wave periods of the run: at 14 s or so the train has not settled at every x,
-    so the study compares the variants over the same, latest periods."""
+def comparison_window(run_dir: Path, window=None, count: int = 2):
+    """`window` if given, else the last `count` wave periods of the run: at 14 s or so the train has
+    not settled at every x, so the study compares the variants over the same, latest periods. A
+    fixed window lets a longer run stand in for a variant."""
+    if window:
+        return tuple(window)
     from mpisph.config import load_case
 
     case = load_case(run_dir / "case.toml")
@@ -93,7 +114,7 @@ def last_periods(run_dir: Path, count: int = 2):
     return (max(0.0, t_end - count * case.wavemaker.period), t_end)
 
 
-def summarise(name, run_dir: Path) -> dict:
+def summarise(name, run_dir: Path, window=None) -> dict:
     from mpisph.analysis import height_profile
 
     row = {"variant": name}
@@ -104,7 +125,7 @@ def summarise(name, run_dir: Path) -> dict:
         return row
     summary = json.loads(summary_path.read_text())
     try:
-        x, height, _ = height_profile(run_dir, window=last_periods(run_dir))
+        x, height, _ = height_profile(run_dir, window=comparison_window(run_dir, window))
     except Exception as exc:  # noqa: BLE001 - a variant whose wave never arrived still gets a row
         row["stable"] = f"no profile: {exc}"
         return row
@@ -112,6 +133,9 @@ def summarise(name, run_dir: Path) -> dict:
 
     ok = np.isfinite(height)
     row["H_reference_m"] = float(np.interp(REFERENCE_X, x[ok], height[ok]))
+    # exponential decay on the flat part, clear of the paddle's evanescent modes and of the slope
+    flat = ok & (x >= DECAY_FROM_X) & (x <= DECAY_TO_X) & (height > 0)
+    row["decay_per_m"] = float(-np.polyfit(x[flat], np.log(height[flat]), 1)[0])
     for s, xs in SECTIONS.items():
         row[f"H_section_{s}_m"] = float(np.interp(xs, x[ok], height[ok])) if x[ok].max() >= xs else float("nan")
     beyond = ok & (x > 11.88)
@@ -128,19 +152,19 @@ def summarise(name, run_dir: Path) -> dict:
     return row
 
 
-def write_outputs(rows, run_dirs, out: Path):
-    keys = ["variant", "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
+def write_outputs(rows, run_dirs, out: Path, window=None):
+    keys = ["variant", "decay_per_m", "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
             "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max", "steps", "wall_s", "removed", "below_bed", "stable"]
     with open(out / "propagation.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()
         for r in rows:
             writer.writerow({k: r.get(k, "") for k in keys})
-    lines = ["| variant | H ref (m) | H s76 (m) | H s55 (m) | H s49 (m) | H max on slope (m) | at section | "
-             "steps | wall (s) | removed | stable |", "|" + " --- |" * 11]
+    lines = ["| variant | decay 1-10 m (1/m) | H ref (m) | H s76 (m) | H s55 (m) | H s49 (m) | H max on slope (m) | at section | "
+             "steps | wall (s) | removed | stable |", "|" + " --- |" * 12]
     f = lambda v, d=3: (f"{v:.{d}f}" if isinstance(v, float) else str(v)) if v != "" else ""  # noqa: E731
     for r in rows:
-        lines.append("| " + " | ".join([r["variant"], f(r.get("H_reference_m", "")), f(r.get("H_section_76_m", "")),
+        lines.append("| " + " | ".join([r["variant"], f(r.get("decay_per_m", ""), 4), f(r.get("H_reference_m", "")), f(r.get("H_section_76_m", "")),
                                         f(r.get("H_section_55_m", "")), f(r.get("H_section_49_m", "")),
                                         f(r.get("H_max_on_slope_m", "")), f(r.get("section_of_H_max", ""), 1),
                                         str(r.get("steps", "")), f(r.get("wall_s", ""), 0),
@@ -156,7 +180,7 @@ def write_outputs(rows, run_dirs, out: Path):
     fig, ax = plt.subplots(figsize=(10, 4.5))
     for name, run_dir in run_dirs.items():
         try:
-            x, height, _ = height_profile(run_dir, window=last_periods(run_dir))
+            x, height, _ = height_profile(run_dir, window=comparison_window(run_dir, window))
         except Exception:  # noqa: BLE001
             continue
         ax.plot(x, height, label=name)
@@ -180,6 +204,8 @@ def main(argv=None):
     p.add_argument("--out", default="runs/propagation")
     p.add_argument("--only", default="")
     p.add_argument("--jobs", type=int, default=1, help="variants run side by side")
+    p.add_argument("--window", type=float, nargs=2, metavar=("T0", "T1"),
+                   help="compare the variants over T0-T1 s (default: each run's last two periods)")
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -188,8 +214,8 @@ def main(argv=None):
 
     with ThreadPoolExecutor(max_workers=args.jobs) as pool:
         run_dirs = dict(zip(names, pool.map(lambda n: run_variant(n, VARIANTS[n], args, out), names)))
-    rows = [summarise(n, d) for n, d in run_dirs.items()]
-    write_outputs(rows, run_dirs, out)
+    rows = [summarise(n, d, args.window) for n, d in run_dirs.items()]
+    write_outputs(rows, run_dirs, out, args.window)
 
 
 if __name__ == "__main__":
