@@ -23,7 +23,7 @@ else:  # pragma: no cover
 from .errors import CaseError
 
 KERNELS = ("cubic_spline", "wendland_c2", "quintic_spline", "gaussian")
-INTEGRATORS = ("predictor_corrector", "symplectic")
+INTEGRATORS = ("predictor_corrector", "symplectic", "verlet")
 GEOMETRIES = ("tank", "dam_break", "flume")
 WAVEMAKERS = ("none", "piston")
 # More particles than this is a typo in dx or length, not a run this code can hold in memory.
@@ -114,6 +114,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "scheme": _k(str, "predictor_corrector", "", "Time integrator.", choices=INTEGRATORS),
         # below 0.01 the run only creeps, and soon falls under integrator.dt_min
         "cfl": _k(float, 0.2, "", "Courant number of the Monaghan & Kos time step.", low=0.01, high=1.0),
+        "verlet_steps": _k(int, 40, "steps", "Verlet: every N-th step is an Euler step, which keeps the "
+                           "leapfrog's odd and even steps together (DualSPHysics' VerletSteps).", low=1,
+                           high=100000),
         "dt_min": _k(float, 1e-7, "s", "Stop the run if the time step falls below this.", low=0.0,
                      low_open=True, high=1.0),
         "dt_max": _k(float, 1e-3, "s", "Upper bound on the time step.", low=0.0, low_open=True, high=10.0),

@@ -18,6 +18,8 @@ from .errors import CaseError
 from .sph import FLUID, PADDLE, WALL
 
 FIELDS = ("x", "z", "u", "w", "rho", "mass", "kind", "gid", "x_rest")
+# what the Verlet integrator keeps of the previous step, carried with the particles like FIELDS
+PREVIOUS_STEP_FIELDS = ("u_prev", "w_prev", "rho_prev")
 
 
 @dataclass(frozen=True)

@@ -22,14 +22,15 @@ import numpy as np
 
 from . import __version__
 from .errors import CaseError
-from .geometry import FIELDS
+from .geometry import FIELDS, PREVIOUS_STEP_FIELDS
 
 LAYOUT = "mpisph-run/1"
 INDEX = "run.h5"
 SNAPSHOT_FIELDS = ("x", "z", "u", "w", "rho", "p", "mass", "kind", "gid")
 CHECKPOINT_FIELDS = FIELDS + ("p",)  # the full state, and p so a checkpoint reads like a snapshot
 UNITS = {"x": "m", "z": "m", "u": "m/s", "w": "m/s", "rho": "kg/m^3", "p": "Pa", "mass": "kg/m",
-         "kind": "0 fluid, 1 wall, 2 paddle", "gid": "", "x_rest": "m"}
+         "kind": "0 fluid, 1 wall, 2 paddle", "gid": "", "x_rest": "m", "u_prev": "m/s", "w_prev": "m/s",
+         "rho_prev": "kg/m^3"}
 DESCRIPTIONS = {"x": "position along the flume", "z": "height", "u": "horizontal velocity",
                 "w": "vertical velocity", "rho": "density", "p": "pressure (Tait, from rho)",
                 "mass": "mass per unit width", "kind": "particle kind", "gid": "global id",
@@ -287,8 +288,10 @@ class RunOutput:
         # attribute write needs the same value on every rank
         attrs["state"] = json.dumps(self.decomp.bcast(state))
         folder = self.run_dir / "checkpoints"
+        # the Verlet integrator's previous step too, or a restart would not continue it bitwise
+        names = CHECKPOINT_FIELDS + tuple(k for k in PREVIOUS_STEP_FIELDS if k in fields)
         self._bytes += self.writer.write(folder / f"ckpt_{step:08d}.h5", self._with_pressure(fields),
-                                         CHECKPOINT_FIELDS, attrs, step)
+                                         names, attrs, step)
         if self.decomp.rank == 0:
             for old in _checkpoint_files(self.run_dir)[:-KEEP_CHECKPOINTS]:
                 old.unlink()
@@ -377,7 +380,7 @@ def load_checkpoint(run_dir: Path):
     path = _complete_checkpoints(run_dir)[-1]
     with h5py.File(path, "r") as fh:
         state = json.loads(fh.attrs["state"])
-        fields = {k: fh[k][...] for k in FIELDS}
+        fields = {k: fh[k][...] for k in FIELDS + tuple(k for k in PREVIOUS_STEP_FIELDS if k in fh)}
     return state, fields
 
 

@@ -1,4 +1,4 @@
-"""The time loop: particles on strips, two pair sums a step, gauges, output, failure handling."""
+"""The time loop: particles on strips, one or two pair sums a step, gauges, output, failure handling."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from . import __version__
 from .decomposition import Decomposition
 from .errors import Interrupted, RunError
 from .gauges import make_gauges, point_velocities, surface_elevations
-from .geometry import FIELDS, build
+from .geometry import FIELDS, PREVIOUS_STEP_FIELDS, build
 from .kernels import KERNELS
 from .sph import (FLUID, PADDLE, WALL, compute_rates, shepard_density, shift_particles, state_is_bad,
                   time_step)
@@ -103,6 +103,42 @@ def _correct(n, kind, x, z, u, w, rho, hu, hw, hrho, drho, ax, az, xu, xw, dt, r
             rho[i] = max(r, rho0)
 
 
+@nb.njit(cache=True)
+def _verlet(n, kind, x, z, u, w, rho, u_prev, w_prev, rho_prev, drho, ax, az, xu, xw, dt, rho0, euler):
+    """One step of DualSPHysics' Verlet scheme (one pair sum a step), in place; the *_prev arrays
+    hold the previous step's values on entry and this step's on return.
+
+    v^{n+1} = v^{n-1} + 2 dt F^n, rho^{n+1} = rho^{n-1} + 2 dt D^n, r^{n+1} = r^n + dt v^n + dt^2 F^n / 2;
+    on an Euler step (every integrator.verlet_steps-th, and the first) v^n and rho^n stand in for
+    v^{n-1} and rho^{n-1} with dt for 2 dt, which ties the leapfrog's odd and even steps together."""
+    for i in range(n):
+        if euler:
+            r = rho[i] + dt * drho[i]
+        else:
+            r = rho_prev[i] + 2.0 * dt * drho[i]
+        rho_prev[i] = rho[i]
+        if kind[i] == FLUID:
+            if euler:
+                un = u[i] + dt * ax[i]
+                wn = w[i] + dt * az[i]
+            else:
+                un = u_prev[i] + 2.0 * dt * ax[i]
+                wn = w_prev[i] + 2.0 * dt * az[i]
+            x[i] += dt * (u[i] + xu[i]) + 0.5 * dt * dt * ax[i]
+            z[i] += dt * (w[i] + xw[i]) + 0.5 * dt * dt * az[i]
+            u_prev[i] = u[i]
+            w_prev[i] = w[i]
+            u[i] = un
+            w[i] = wn
+            rho[i] = r
+        else:
+            # the paddle's and walls' motion is prescribed; their density is floored as in the
+            # other schemes, so that they never pull fluid in
+            u_prev[i] = u[i]
+            w_prev[i] = w[i]
+            rho[i] = max(r, rho0)
+
+
 class StopFlag:
     """Set by SIGINT/SIGTERM; read once a step through the global reduction."""
 
@@ -177,6 +213,8 @@ class Simulation:
         self.rho0, self.gamma, self.c0, self.gravity = ph.rho0, ph.gamma, case.c0, ph.gravity
         self.b_coef = self.c0 ** 2 * self.rho0 / self.gamma
         self.symplectic = case.integrator.scheme == "symplectic"
+        self.verlet = case.integrator.scheme == "verlet"
+        self.pair_sums_per_step = 1 if self.verlet else 2
         self.wavemaker = make_wavemaker(case)
         particles, self.domain = build(case, stroke=self.wavemaker.stroke)
         self.gauges = make_gauges(case, self.domain)
@@ -212,6 +250,9 @@ class Simulation:
         self.profile_rows: list[list[float]] = []
         mine = self.decomp.owner_of(particles["x"]) == self.rank
         self.fields = {k: np.ascontiguousarray(v[mine]) for k, v in particles.items()}
+        if self.verlet:
+            for name in PREVIOUS_STEP_FIELDS:
+                self.fields[name] = self.fields[name.removesuffix("_prev")].copy()
         self.output = None
         self._last_good = None
         self._signal_seen = 0  # set by _check from every rank's signal flag
@@ -354,7 +395,9 @@ class Simulation:
         if self._signal_seen:
             raise Interrupted(self._signal_seen, f"stopped by signal {self._signal_seen} at step "
                               f"{self.step_count}, t = {self.t:.6f} s")
-        r0 = self.rates(f)
+        ph = self.case.physics
+        shifting = ph.shifting > 0.0
+        r0 = self.rates(f, shifting and self.verlet)
         dt_f, dt_cv = time_step(n, f["kind"], r0["ax"], r0["az"], r0["mu"], f["rho"], self.rho0, self.c0,
                                 self.gamma, self.h)
         reduced = self.decomp.min([dt_f, dt_cv])
@@ -368,6 +411,39 @@ class Simulation:
         # the last step is not shortened to land on t_end: a run extended with --restart --t-end
         # then takes exactly the steps of one run straight to the later t_end (bitwise the same)
         dt = min(dt, self.case.integrator.dt_max)
+        if self.verlet:
+            self._verlet_step(f, r0, dt, shifting)
+        else:
+            self._two_stage_step(f, r0, dt, shifting)
+        self.t += dt
+        self.step_count += 1
+        self._move_paddle(f, self.t)
+        self._remove_escaped()
+        self.fields = self.decomp.migrate_step(self.fields, self.step_count)
+        if self.step_count % self.case.decomposition.rebalance_interval == 0:
+            self.balance()
+        self._inject_fault()
+        self._check()
+        return dt
+
+    def _verlet_step(self, f, r0, dt, shifting):
+        t1 = time.perf_counter()
+        n = f["x"].size
+        ph = self.case.physics
+        euler = self.step_count % self.case.integrator.verlet_steps == 0
+        _verlet(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], f["u_prev"], f["w_prev"], f["rho_prev"],
+                r0["drho"], r0["ax"], r0["az"], r0["xu"], r0["xw"], dt, self.rho0, euler)
+        if shifting:
+            # with the velocities the pair sum saw (now in u_prev, w_prev)
+            largest = shift_particles(n, f["kind"], f["u_prev"], f["w_prev"], r0["shift"], ph.shifting, self.h, dt,
+                                      0.1 * self.case.particles.dx, ph.shifting_surface_threshold, f["x"], f["z"])
+            self.largest_shift = max(self.largest_shift, largest)
+        self.timers["integration"] += time.perf_counter() - t1
+
+    def _two_stage_step(self, f, r0, dt, shifting):
+        """Predictor-corrector or symplectic: a half step, a second pair sum there, the full step."""
+        n = f["x"].size
+        ph = self.case.physics
         t1 = time.perf_counter()
         half = {k: np.empty(n) for k in ("x", "z", "u", "w", "rho")}
         _predict(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], r0["drho"], r0["ax"], r0["az"],
@@ -377,8 +453,6 @@ class Simulation:
             half[k] = f[k]
         self._move_paddle(half, self.t + 0.5 * dt)
         self.timers["integration"] += time.perf_counter() - t1
-        ph = self.case.physics
-        shifting = ph.shifting > 0.0
         r1 = self.rates(half, shifting)
         t2 = time.perf_counter()
         _correct(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], half["u"], half["w"], half["rho"],
@@ -388,17 +462,7 @@ class Simulation:
             largest = shift_particles(n, f["kind"], half["u"], half["w"], r1["shift"], ph.shifting, self.h, dt,
                                       0.1 * self.case.particles.dx, ph.shifting_surface_threshold, f["x"], f["z"])
             self.largest_shift = max(self.largest_shift, largest)
-        self.t += dt
-        self.step_count += 1
-        self._move_paddle(f, self.t)
         self.timers["integration"] += time.perf_counter() - t2
-        self._remove_escaped()
-        self.fields = self.decomp.migrate_step(self.fields, self.step_count)
-        if self.step_count % self.case.decomposition.rebalance_interval == 0:
-            self.balance()
-        self._inject_fault()
-        self._check()
-        return dt
 
     def balance(self):
         """Check the load balance and move the strip edges if it is off by more than the threshold."""
@@ -570,7 +634,8 @@ class Simulation:
 
         state, everything = load_checkpoint(run_dir)
         mine = self.decomp.owner_of(everything["x"]) == self.rank
-        self.fields = {k: np.ascontiguousarray(everything[k][mine]) for k in FIELDS}
+        kept = FIELDS + (PREVIOUS_STEP_FIELDS if self.verlet else ())
+        self.fields = {k: np.ascontiguousarray(everything[k][mine]) for k in kept}
         self.t = float(state["time"])
         self.step_count = int(state["step"])
         self.removed = int(state["removed"])

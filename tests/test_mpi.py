@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from conftest import MPIEXEC, ROOT
+from mpisph.geometry import PREVIOUS_STEP_FIELDS
 from mpisph.output import load_checkpoint
 
 pytestmark = pytest.mark.mpi
@@ -30,12 +31,14 @@ def test_ghosts_and_migration_against_brute_force(ranks):
 
 
 @pytest.mark.timeout(400)
-def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run):
+@pytest.mark.parametrize("scheme", ["symplectic", "verlet"])
+def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run, scheme):
     """Sorted by global id, every field after ~650 steps (with 13 rebalances on the way) is
     bitwise the same: the pair sums are independent of the decomposition by construction.
-    Particle shifting is on, so its sums over neighbours are held to the same standard."""
+    Particle shifting is on, so its sums over neighbours are held to the same standard; with the
+    Verlet scheme the previous step's values migrate with the particles and are checked too."""
     common = ["run/dam_break.toml", "--t-end", "0.05", "--set", "particles.dx=0.01", "--set",
-              "physics.shifting=2", "--set",
+              "physics.shifting=2", "--set", f'integrator.scheme="{scheme}"', "--set",
               "decomposition.rebalance_interval=50", "--set", "decomposition.imbalance_threshold=0.0",
               "--quiet"]
     states = {}
@@ -49,7 +52,8 @@ def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run):
     for ranks in (2, 3):
         step, fields = states[ranks]
         assert step["step"] == step1["step"]
-        for name in ("x", "z", "u", "w", "rho", "gid", "kind"):
+        names = ("x", "z", "u", "w", "rho", "gid", "kind") + (PREVIOUS_STEP_FIELDS if scheme == "verlet" else ())
+        for name in names:
             assert np.array_equal(fields[name], ref[name]), f"{name} differs on {ranks} ranks"
 
 

@@ -19,7 +19,7 @@ import pytest
 from conftest import MPIEXEC, ROOT, run_mpisph
 
 from mpisph.config import load_case
-from mpisph.geometry import FIELDS
+from mpisph.geometry import FIELDS, PREVIOUS_STEP_FIELDS
 from mpisph.output import (
     DRIVER_ENV,
     SNAPSHOT_FIELDS,
@@ -232,6 +232,26 @@ def test_restart_is_bitwise_identical(reference, first_legs, tmp_path, first, se
         assert attrs_a["time"] == attrs_b["time"]
     with h5py.File(out / "run.h5", "r") as fh:
         assert list(fh["snapshot_step"][...]) == [0, 10, 20, 30, 40]
+
+
+@pytest.mark.mpi
+@pytest.mark.timeout(300)
+def test_verlet_restart_is_bitwise_identical(tmp_path):
+    """The Verlet scheme carries the previous step's velocities and densities with the particles:
+    the checkpoint holds them, so a run stopped at step 25 on two ranks and continued on one ends
+    bitwise as the uninterrupted one-rank run, with an Euler step every 10 steps on both sides of
+    the restart."""
+    verlet = DAM + ["--set", 'integrator.scheme="verlet"', "--set", "integrator.verlet_steps=10"]
+    reference_run = tmp_path / "reference"
+    _run(verlet + ["--t-end", repr(T_END), "--out", reference_run])
+    out = tmp_path / "run"
+    _run(verlet + ["--t-end", repr(T_STOP), "--out", out], ranks=2)
+    assert _final_checkpoint(out)[0]["step"] == 25
+    _run(["--restart", out, "--t-end", repr(T_END), "--quiet"])
+    restarted, uninterrupted = _final_checkpoint(out), _final_checkpoint(reference_run)
+    _assert_same_run_state(restarted, uninterrupted)
+    for name in PREVIOUS_STEP_FIELDS:
+        assert np.array_equal(restarted[1][name], uninterrupted[1][name]), name
 
 
 @pytest.mark.mpi

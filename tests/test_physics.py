@@ -250,10 +250,11 @@ MARTIN_MOYCE = np.array([  # n^2 = 2, a = 2.25 in: (t sqrt(2g/a), front / a), th
 
 
 @pytest.mark.slow
-def test_dam_break_front_against_martin_moyce():
-    """Surge front within 10% of Martin & Moyce (1952) up to t sqrt(2g/a) = 3 at a/dx = 20;
-    mass and particle counts conserved exactly."""
-    case = _case("run/dam_break.toml", "particles.dx=0.0073")
+@pytest.mark.parametrize("scheme", ["symplectic", "verlet"])
+def test_dam_break_front_against_martin_moyce(scheme):
+    """Surge front within 10% of Martin & Moyce (1952) up to t sqrt(2g/a) = 3 at a/dx = 20, with
+    either scheme of DualSPHysics; mass and particle counts conserved exactly."""
+    case = _case("run/dam_break.toml", "particles.dx=0.0073", f'integrator.scheme="{scheme}"')
     sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
     a = case.geometry.column_width
     scale = math.sqrt(2 * case.physics.gravity / a)

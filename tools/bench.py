@@ -83,7 +83,7 @@ def worker(case_path, steps, warmup, sets, start_from=None):
     rss = comm.gather(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, root=0)
     if comm.Get_rank() == 0:
         n = int(sim.initial_counts.sum())
-        evaluations = 2 * steps
+        evaluations = sim.pair_sums_per_step * steps
         slowest = {k: max(t[k] for t in all_timers) for k in all_timers[0]}
         print("BENCH " + json.dumps({
             "ranks": comm.Get_size(), "particles": n, "steps": steps, "wall_s": wall,

@@ -67,6 +67,7 @@ VARIANTS = {
     "rec_alpha_0.01": RECOMMENDED + ["physics.alpha=0.01"],
     "rec_boundary_viscosity": RECOMMENDED + ["physics.boundary_viscosity_factor=1"],
     "rec_predictor_corrector": RECOMMENDED + ["integrator.scheme=\"predictor_corrector\""],
+    "rec_verlet": RECOMMENDED + ["integrator.scheme=\"verlet\""],
     "rec_shepard_not_delta": RECOMMENDED + ["physics.delta=0", "physics.shepard_interval=30"],
     "rec_no_delta": RECOMMENDED + ["physics.delta=0"],
     "rec_coefsound_15": RECOMMENDED + ["physics.coefsound=15"],
