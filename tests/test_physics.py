@@ -8,7 +8,7 @@ from mpi4py import MPI
 
 from mpisph.config import load_case, parse_override
 from mpisph.kernels import KERNELS
-from mpisph.simulation import Simulation
+from mpisph.simulation import Simulation, _verlet
 from mpisph.sph import FLUID, WALL, compute_rates, equation_of_state, shift_particles, time_step
 
 
@@ -243,6 +243,29 @@ def test_still_water_stays_hydrostatic_and_still():
     speed = np.hypot(f["u"], f["w"])
     assert speed[inner].max() < 0.03 * math.sqrt(case.physics.gravity * d)
     assert sim.removed == 0
+
+
+def test_verlet_is_exact_under_constant_forcing():
+    """Under a constant acceleration and density rate, the Verlet scheme started by an Euler step
+    (and with Euler steps every 4th) gives x0 + v0 t + a t^2 / 2, v0 + a t and rho0 + D t: the
+    leapfrog is exact for constant forcing, so only round-off may differ. A wall particle keeps its
+    place and its density never falls below rho0."""
+    dt, steps, a, drho = 1e-3, 13, (0.7, -9.81), -2.0
+    kind = np.array([FLUID, WALL])
+    x, z = np.array([0.1, 0.0]), np.array([0.5, 0.0])
+    u, w, rho = np.array([0.3, 0.0]), np.array([0.2, 0.0]), np.array([1000.0, 1000.0])
+    u_prev, w_prev, rho_prev = u.copy(), w.copy(), rho.copy()
+    ax, az, d = np.full(2, a[0]), np.full(2, a[1]), np.full(2, drho)
+    zero = np.zeros(2)
+    for step in range(steps):
+        _verlet(2, kind, x, z, u, w, rho, u_prev, w_prev, rho_prev, d, ax, az, zero, zero, dt, 1000.0,
+                step % 4 == 0)
+    t = steps * dt
+    assert x[0] == pytest.approx(0.1 + 0.3 * t + 0.5 * a[0] * t * t, abs=1e-14)
+    assert z[0] == pytest.approx(0.5 + 0.2 * t + 0.5 * a[1] * t * t, abs=1e-14)
+    assert (u[0], w[0]) == (pytest.approx(0.3 + a[0] * t, abs=1e-13), pytest.approx(0.2 + a[1] * t, abs=1e-13))
+    assert rho[0] == pytest.approx(1000.0 + drho * t, abs=1e-10)
+    assert (x[1], z[1], rho[1]) == (0.0, 0.0, 1000.0)
 
 
 MARTIN_MOYCE = np.array([  # n^2 = 2, a = 2.25 in: (t sqrt(2g/a), front / a), their Fig. 3
