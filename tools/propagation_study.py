@@ -28,7 +28,9 @@ DX_OVER_H = 0.022 / 0.0305
 
 # Every variant states all of its settings on top of the Test 1 case file, so the table does not
 # change meaning when the case file does. PAPER holds what the paper states plus SPHysics' choices
-# for what it leaves open (the paper's code family); CHOSEN is mpisph's choice for Test 1.
+# for what it leaves open (the paper's code family); CHOSEN is mpisph's choice for Test 1, with the
+# symplectic steps the study was run with (the case file has since taken Verlet steps, which give
+# the same wave within 2%: docs/propagation.md).
 PAPER = ["integrator.scheme=\"predictor_corrector\"", "physics.shepard_interval=30",
          "physics.boundary_viscosity_factor=1", "physics.delta=0", "physics.xsph=0",
          "wavemaker.ramp_periods=2", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\"",
