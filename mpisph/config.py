@@ -115,7 +115,8 @@ SCHEMA: dict[str, dict[str, Key]] = {
         # below 0.01 the run only creeps, and soon falls under integrator.dt_min
         "cfl": _k(float, 0.2, "", "Courant number of the Monaghan & Kos time step.", low=0.01, high=1.0),
         "verlet_steps": _k(int, 40, "steps", "Verlet: every N-th step is an Euler step, which keeps the "
-                           "leapfrog's odd and even steps together (DualSPHysics' VerletSteps).", low=1,
+                           "leapfrog's odd and even steps together (DualSPHysics' VerletSteps); so is "
+                           "the step after a Shepard filter.", low=1,
                            high=100000),
         "dt_min": _k(float, 1e-7, "s", "Stop the run if the time step falls below this.", low=0.0,
                      low_open=True, high=1.0),

@@ -268,6 +268,33 @@ def test_verlet_is_exact_under_constant_forcing():
     assert (x[1], z[1], rho[1]) == (0.0, 0.0, 1000.0)
 
 
+
+def test_verlet_takes_an_euler_step_after_each_shepard_filter(monkeypatch):
+    """The filter resets rho^n only; the leapfrog's next step would build rho^{n+1} on the
+    unfiltered rho^{n-1} and undo it on every other step. So the step after a filter is an Euler
+    step, as are the first and every verlet_steps-th: with the filter every 3 steps and Euler steps
+    every 5, the first 11 steps are Euler at 0, 3, 5, 6, 9 and 10."""
+    import mpisph.simulation as simulation
+
+    case = _case("run/still_water.toml", 'integrator.scheme="verlet"', "integrator.verlet_steps=5",
+                 "physics.shepard_interval=3", "physics.delta=0")
+    sim = Simulation(case, MPI.COMM_WORLD, None, log=lambda m: None)
+    euler_at = []
+    verlet = simulation._verlet
+
+    def recording(*args):
+        if args[-1]:
+            euler_at.append(sim.step_count)
+        verlet(*args)
+
+    monkeypatch.setattr(simulation, "_verlet", recording)
+    for _ in range(11):
+        sim.step()
+        if sim.step_count % case.physics.shepard_interval == 0:
+            sim.shepard()  # as Simulation.run does after the step
+    assert euler_at == [0, 3, 5, 6, 9, 10]
+
+
 MARTIN_MOYCE = np.array([  # n^2 = 2, a = 2.25 in: (t sqrt(2g/a), front / a), their Fig. 3
     [0.832, 1.217], [1.219, 1.474], [1.997, 2.292], [2.547, 2.995]])
 
