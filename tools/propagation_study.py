@@ -39,8 +39,10 @@ CHOSEN = ["integrator.scheme=\"symplectic\"", "physics.shepard_interval=0",
           "physics.boundary_viscosity_factor=0", "physics.delta=0.1", "physics.xsph=0",
           "wavemaker.ramp_periods=1", "physics.alpha=0.055", "particles.kernel=\"cubic_spline\"",
           "physics.shifting=0"]
-# run/depadova_test1_recommended.toml as overrides of the Test 1 file.
-# (h/dx as the file's h over its dx, so that at dx = 0.022 m the variant has the file's h exactly)
+# The levers' base: run/depadova_test1_recommended.toml as it was when they were measured (sixth
+# session, delta-SPH), as overrides of the Test 1 file. The file has since taken the Shepard filter
+# instead, the lever rec_shepard_not_delta. (h/dx as the file's h over its dx, so that at dx = 0.022
+# m the variant has the file's h exactly)
 RECOMMENDED = CHOSEN + ["particles.kernel=\"wendland_c2\"", f"particles.h_over_dx={0.036667 / 0.022!r}",
                         "geometry.boundary_layers=8", "physics.alpha=0.002", "wavemaker.stroke=0.131"]
 VARIANTS = {
@@ -63,9 +65,9 @@ VARIANTS = {
                                       "particles.h_over_dx=1.666667", "geometry.boundary_layers=8"],
     "paper_case_shifting": PAPER + ["physics.shifting=2"],
     # The same levers, one at a time, on the scheme that carries the wave
-    # (run/depadova_test1_recommended.toml): with the cubic spline at dx/h = 0.7213 the particle
+    # (run/depadova_test1_recommended.toml, with delta-SPH): with the cubic spline at dx/h = 0.7213 the particle
     # noise damps the wave whatever else is set, so the levers can only show on this one.
-    "recommended_file": RECOMMENDED,
+    "rec_base": RECOMMENDED,
     "rec_alpha_0.01": RECOMMENDED + ["physics.alpha=0.01"],
     "rec_boundary_viscosity": RECOMMENDED + ["physics.boundary_viscosity_factor=1"],
     "rec_predictor_corrector": RECOMMENDED + ["integrator.scheme=\"predictor_corrector\""],
