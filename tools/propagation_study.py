@@ -126,7 +126,10 @@ def summarise(name, run_dir: Path, window=None) -> dict:
     summary_path = run_dir / "summary.json"
     if not summary_path.is_file():
         log = (run_dir.parent / f"{run_dir.name}.log")
-        row["stable"] = "failed: " + (log.read_text().strip().splitlines()[-2][:80] if log.is_file() else "?")
+        # the run's last message: the log ends with the wall time this tool appends
+        lines = [line for line in log.read_text().splitlines() if line.strip() and not line.startswith("wall ")] \
+            if log.is_file() else []
+        row["stable"] = "failed: " + (lines[-1][:160] if lines else "?")
         return row
     summary = json.loads(summary_path.read_text())
     try:
