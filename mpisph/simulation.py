@@ -110,8 +110,8 @@ def _verlet(n, kind, x, z, u, w, rho, u_prev, w_prev, rho_prev, drho, ax, az, xu
 
     v^{n+1} = v^{n-1} + 2 dt F^n, rho^{n+1} = rho^{n-1} + 2 dt D^n, r^{n+1} = r^n + dt v^n + dt^2 F^n / 2;
     on an Euler step (every integrator.verlet_steps-th, the first, and the one after a Shepard
-    filter) v^n and rho^n stand in for
-    v^{n-1} and rho^{n-1} with dt for 2 dt, which ties the leapfrog's odd and even steps together."""
+    filter) v^n and rho^n stand in for v^{n-1} and rho^{n-1} with dt for 2 dt, which ties the
+    leapfrog's odd and even steps together."""
     for i in range(n):
         if euler:
             r = rho[i] + dt * drho[i]
@@ -433,8 +433,8 @@ class Simulation:
         ph = self.case.physics
         # a Shepard filter after the last step reset rho^n alone: the leapfrog's other chain
         # (rho^{n-1}) would carry the unfiltered density on until the next Euler step
-        shepard = ph.shepard_interval and self.step_count % ph.shepard_interval == 0
-        euler = self.step_count % self.case.integrator.verlet_steps == 0 or bool(shepard)
+        after_filter = ph.shepard_interval > 0 and self.step_count % ph.shepard_interval == 0
+        euler = self.step_count % self.case.integrator.verlet_steps == 0 or after_filter
         _verlet(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], f["u_prev"], f["w_prev"], f["rho_prev"],
                 r0["drho"], r0["ax"], r0["az"], r0["xu"], r0["xw"], dt, self.rho0, euler)
         if shifting:

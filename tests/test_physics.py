@@ -268,7 +268,6 @@ def test_verlet_is_exact_under_constant_forcing():
     assert (x[1], z[1], rho[1]) == (0.0, 0.0, 1000.0)
 
 
-
 def test_verlet_takes_an_euler_step_after_each_shepard_filter(monkeypatch):
     """The filter resets rho^n only; the leapfrog's next step would build rho^{n+1} on the
     unfiltered rho^{n-1} and undo it on every other step. So the step after a filter is an Euler

@@ -65,8 +65,8 @@ VARIANTS = {
                                       "particles.h_over_dx=1.666667", "geometry.boundary_layers=8"],
     "paper_case_shifting": PAPER + ["physics.shifting=2"],
     # The same levers, one at a time, on the scheme that carries the wave
-    # (run/depadova_test1_recommended.toml, with delta-SPH): with the cubic spline at dx/h = 0.7213 the particle
-    # noise damps the wave whatever else is set, so the levers can only show on this one.
+    # (run/depadova_test1_recommended.toml, with delta-SPH): with the cubic spline at dx/h = 0.7213
+    # the particle noise damps the wave whatever else is set, so the levers can only show on this one.
     "rec_base": RECOMMENDED,
     "rec_alpha_0.01": RECOMMENDED + ["physics.alpha=0.01"],
     "rec_boundary_viscosity": RECOMMENDED + ["physics.boundary_viscosity_factor=1"],
@@ -126,10 +126,10 @@ def summarise(name, run_dir: Path, window=None) -> dict:
     summary_path = run_dir / "summary.json"
     if not summary_path.is_file():
         log = (run_dir.parent / f"{run_dir.name}.log")
-        # the run's last message: the log ends with the wall time this tool appends
-        lines = [line for line in log.read_text().splitlines() if line.strip() and not line.startswith("wall ")] \
-            if log.is_file() else []
-        row["stable"] = "failed: " + (lines[-1][:160] if lines else "?")
+        lines = log.read_text().splitlines() if log.is_file() else []
+        # the run's last message, above the wall time this tool appends
+        messages = [line for line in lines if line.strip() and not line.startswith("wall ")]
+        row["stable"] = "failed: " + (messages[-1][:160] if messages else "?")
         return row
     summary = json.loads(summary_path.read_text())
     try:
