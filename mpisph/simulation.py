@@ -433,8 +433,7 @@ class Simulation:
         ph = self.case.physics
         # a Shepard filter after the last step reset rho^n alone: the leapfrog's other chain
         # (rho^{n-1}) would carry the unfiltered density on until the next Euler step
-        after_filter = ph.shepard_interval > 0 and self.step_count % ph.shepard_interval == 0
-        euler = self.step_count % self.case.integrator.verlet_steps == 0 or after_filter
+        euler = self.step_count % self.case.integrator.verlet_steps == 0 or self.shepard_due()
         _verlet(n, f["kind"], f["x"], f["z"], f["u"], f["w"], f["rho"], f["u_prev"], f["w_prev"], f["rho_prev"],
                 r0["drho"], r0["ax"], r0["az"], r0["xu"], r0["xw"], dt, self.rho0, euler)
         if shifting:
@@ -483,6 +482,11 @@ class Simulation:
         if out.any():
             self.removed_local = getattr(self, "removed_local", 0) + int(out.sum())
             self.fields = {k: v[~out] for k, v in f.items()}
+
+    def shepard_due(self) -> bool:
+        """Whether the Shepard filter runs after the step just taken (every physics.shepard_interval)."""
+        interval = self.case.physics.shepard_interval
+        return interval > 0 and self.step_count % interval == 0
 
     def shepard(self):
         t0 = time.perf_counter()
@@ -570,7 +574,7 @@ class Simulation:
             while self.t < case.run.t_end - 1e-12:
                 self._last_dt = self.step()
                 watchdog.beat()  # from the end of the first step on: that one compiles the kernels
-                if case.physics.shepard_interval and self.step_count % case.physics.shepard_interval == 0:
+                if self.shepard_due():
                     self.shepard()
                 if has_gauges and self.t >= self.next_sample - 1e-12:
                     self.sample_gauges()
