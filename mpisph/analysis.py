@@ -30,7 +30,7 @@ import numpy as np
 
 from .config import load_case
 from .errors import CaseError, OneLineParser, report
-from .wavemaker import group_velocity
+from .wavemaker import group_velocity, shoaling_coefficient
 
 # The front of a linear wave train spreads as it travels (its leading waves are dispersive and
 # smaller); two periods after the estimated arrival of the full-height train it has passed.
@@ -43,6 +43,9 @@ SHOWN_PERIODS = 3  # periods shown in the time-series figures
 # The paper's figures: time series at sections 55 and 49 (Figs. 3, 4); statistics at 76..45 (5, 6).
 TIMESERIES_GAUGES = ("section 55", "section 49")
 TIME_TOL = 1e-6  # s: sample times are written with 6 decimals
+# McCowan's breaking index H_b = 0.78 d (the solitary wave's limit), the usual first estimate of where
+# a shoaling wave breaks; the reference notes put the seed's break at section 49.1 by it.
+MCCOWAN_INDEX = 0.78
 
 
 @dataclass(frozen=True)
@@ -189,6 +192,21 @@ def front_arrival_time(case, x) -> np.ndarray:
     slowness = np.array([1.0 / group_velocity(wm.period, d, gravity) if d > 0 else np.inf for d in depth])
     travel = np.concatenate([[0.0], np.cumsum(slowness * np.diff(edges))])
     return wm.ramp_periods * wm.period + np.interp(x, edges, travel)
+
+
+def linear_shoaling_height(case, x, x_from: float, height_from: float) -> np.ndarray:
+    """H along x (increasing) of a wave of height_from at x_from that shoals without loss by linear
+    theory (H proportional to the shoaling coefficient at the local depth); NaN from the first x where
+    it would have broken by McCowan's index, and on the dry beach."""
+    x = np.asarray(x, dtype=np.float64)
+    wm, gravity = case.wavemaker, case.physics.gravity
+    depth = still_water_depth(case, x)
+    start = shoaling_coefficient(wm.period, float(still_water_depth(case, x_from)), gravity)
+    wet = depth > 0
+    height = np.full(x.size, np.nan)
+    height[wet] = [height_from * shoaling_coefficient(wm.period, d, gravity) / start for d in depth[wet]]
+    broken = np.logical_or.accumulate(~wet | (height > MCCOWAN_INDEX * depth))
+    return np.where(broken, np.nan, height)
 
 
 # -- windows -------------------------------------------------------------------------------------
@@ -542,6 +560,7 @@ def plot_height_profile(runs: list[Run], profiles: list, labels: list[str], refe
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for k, (profile, label) in enumerate(zip(profiles, labels)):
         _draw_heights(top, *profile, label, colours[k % len(colours)])
+    _draw_linear_shoaling(top, runs[0], profiles[0], labels[0])
     if reference is not None:
         rx, rh, rlabel = reference
         top.plot(rx, rh, "k--", lw=1.4, label=f"{rlabel} (mean)")
@@ -566,6 +585,22 @@ def _draw_heights(ax, x, mean, per_period, label, colour) -> None:
         ax.plot([xb], [hb], "v", color=colour, ms=8, label=f"{label}: largest mean H = {hb:.3f} m at x = "
                                                            f"{xb:.2f} m")
         ax.axvline(xb, color=colour, ls=":", lw=1.0)
+
+
+def _draw_linear_shoaling(ax, run: Run, profile, label: str) -> None:
+    """What the first run's wave at the toe of the slope would become without loss, up to McCowan's
+    breaking point: the yardstick for SPH's damping on the slope. Nothing on a flat flume."""
+    x, mean, _ = profile
+    depth = still_water_depth(run.case, x)
+    wet = depth > 0
+    deepest = np.flatnonzero(np.isfinite(mean) & (depth >= depth.max() - 1e-9))
+    if deepest.size == 0 or not wet.any() or depth[wet].min() >= depth.max() - 1e-9:
+        return
+    toe = deepest[-1]
+    shoreward = x[toe:]
+    ax.plot(shoreward, linear_shoaling_height(run.case, shoreward, x[toe], mean[toe]), color="0.35",
+            ls="-.", lw=1.1, label=f"linear shoaling of {label}'s H at the toe of the slope, to McCowan's "
+                                   f"H = {MCCOWAN_INDEX:g} d")
 
 
 def _draw_depth(ax, run: Run) -> None:

@@ -26,6 +26,13 @@ def group_velocity(period: float, depth: float, gravity: float = 9.81) -> float:
     return omega / (2.0 * k) * (1.0 + 2.0 * k * depth / math.sinh(2.0 * k * depth))
 
 
+def shoaling_coefficient(period: float, depth: float, gravity: float = 9.81) -> float:
+    """Ks = H / H0 = sqrt(c_g0 / c_g): the height of a wave that has come from deep water to this depth
+    without loss, the energy flux E c_g conserved (c_g0 = g T / 4 pi)."""
+    deep_water_group_velocity = gravity * period / (4.0 * math.pi)
+    return math.sqrt(deep_water_group_velocity / group_velocity(period, depth, gravity))
+
+
 def piston_height_over_stroke(period: float, depth: float, gravity: float = 9.81) -> float:
     """Biesel's transfer function H/S = 2 (cosh 2kd - 1) / (sinh 2kd + 2kd)."""
     kd2 = 2.0 * wavenumber(period, depth, gravity) * depth

@@ -22,7 +22,7 @@ from mpisph.config import load_case
 from mpisph.errors import CaseError
 from mpisph.gauges import make_gauges
 from mpisph.geometry import build
-from mpisph.wavemaker import group_velocity, wavenumber
+from mpisph.wavemaker import group_velocity, shoaling_coefficient, wavenumber
 
 ROOT = Path(__file__).resolve().parent.parent
 G = 9.81
@@ -286,6 +286,35 @@ ramp_periods = 1.0
         s * math.sqrt(G))
     assert float(analysis.front_arrival_time(case, x)) == pytest.approx(expected, rel=2e-3)
     assert math.isinf(float(analysis.front_arrival_time(case, 15.01)))  # past the shoreline
+
+
+def test_shoaling_coefficient_has_its_textbook_minimum_and_greens_law():
+    """Linear theory's Ks = sqrt(c_g0 / c_g): its textbook minimum is 0.913 at d / L0 = 0.16,
+    given to three figures, hence 5e-4; in shallow water Ks goes as d^(-1/4) (Green's law): at T = 20 s
+    in 0.01-0.02 m of water kd <= 0.014, so the law holds to (kd)^2 = 2e-4."""
+    period = 2.0
+    deep_wavelength = G * period**2 / (2 * math.pi)
+    depths = np.linspace(0.05, 0.3, 2501) * deep_wavelength
+    ks = np.array([shoaling_coefficient(period, d) for d in depths])
+    assert ks.min() == pytest.approx(0.913, abs=5e-4)
+    assert depths[ks.argmin()] / deep_wavelength == pytest.approx(0.16, abs=0.005)
+    ratio = shoaling_coefficient(20.0, 0.01) / shoaling_coefficient(20.0, 0.02)
+    assert ratio == pytest.approx(2.0**0.25, rel=2e-4)
+
+
+def test_linear_shoaling_height_on_the_seed_beach_breaks_at_section_49():
+    """The seed's 0.11 m wave shoaled by linear theory from the toe of the 1:20 beach reaches McCowan's
+    H = 0.78 d at section 49.1 (the reference notes' figure) and is NaN (broken) shoreward of it; on
+    the flat part it keeps its height, and at section 55 it is 11.2% higher (Ks 0.7 m -> 0.304 m).
+    Tolerances: one 1 cm step of x, 0.02 of a section; 1e-3 on the ratio, its three figures."""
+    case = make_case()
+    x = np.arange(0.0, 26.0, 0.01)
+    height = analysis.linear_shoaling_height(case, x, 11.88, 0.11)
+    assert np.allclose(height[x <= 11.88], 0.11)
+    last = x[np.flatnonzero(np.isfinite(height))[-1]]
+    assert 100.0 - last / 0.44 == pytest.approx(49.1, abs=0.02)
+    assert np.isnan(height[x > last + 1e-9]).all()
+    assert float(np.interp(19.8, x, height)) / 0.11 == pytest.approx(1.112, abs=1e-3)
 
 
 def test_a_given_window_is_cut_to_whole_periods_and_checked(tmp_path):
