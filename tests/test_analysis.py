@@ -306,13 +306,14 @@ def test_linear_shoaling_height_on_the_seed_beach_breaks_at_section_49():
     """The seed's 0.11 m wave shoaled by linear theory from the toe of the 1:20 beach reaches McCowan's
     H = 0.78 d at section 49.1 (the reference notes' figure) and is NaN (broken) shoreward of it; on
     the flat part it keeps its height, and at section 55 it is 11.2% higher (Ks 0.7 m -> 0.304 m).
-    Tolerances: one 1 cm step of x, 0.02 of a section; 1e-3 on the ratio, its three figures."""
+    Tolerances: 0.05 of a section, the notes giving it to one decimal (the 1 cm steps of x are 0.023
+    of a section); 1e-3 on the ratio, its three figures."""
     case = make_case()
     x = np.arange(0.0, 26.0, 0.01)
     height = analysis.linear_shoaling_height(case, x, 11.88, 0.11)
     assert np.allclose(height[x <= 11.88], 0.11)
     last = x[np.flatnonzero(np.isfinite(height))[-1]]
-    assert 100.0 - last / 0.44 == pytest.approx(49.1, abs=0.02)
+    assert 100.0 - last / 0.44 == pytest.approx(49.1, abs=0.05)
     assert np.isnan(height[x > last + 1e-9]).all()
     assert float(np.interp(19.8, x, height)) / 0.11 == pytest.approx(1.112, abs=1e-3)
 
