@@ -37,3 +37,17 @@ def run_mpisph(args, ranks=1, timeout=240, env=None, cwd=None):
 @pytest.fixture
 def mpisph_run():
     return run_mpisph
+
+
+def pytest_addoption(parser):
+    parser.addoption("--all", action="store_true",
+                     help="also run the tests marked slow (the longer physics runs, about 10 more minutes)")
+
+
+def pytest_collection_modifyitems(config, items):
+    if config.getoption("--all"):
+        return
+    skip = pytest.mark.skip(reason="slow: run with --all")
+    for item in items:
+        if "slow" in item.keywords:
+            item.add_marker(skip)

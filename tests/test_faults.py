@@ -332,6 +332,7 @@ OVERTOPPED_FLUME = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(400)
 def test_a_wave_that_overtops_the_end_wall_loses_fluid_and_it_is_counted(tmp_path):
     """Particles that leave the domain are removed and counted, the same on 1 and 2 ranks, the

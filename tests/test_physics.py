@@ -227,7 +227,6 @@ def test_shifting_moves_a_displaced_particle_back_towards_its_site():
         assert np.linalg.norm(move) < np.linalg.norm(offset)  # it does not overshoot the site
 
 
-@pytest.mark.slow
 def test_still_water_stays_hydrostatic_and_still():
     """After 1 s: pressure within 5% of rho g (d - z) at least 3h from walls and surface (the
     acoustic start-up transient of weakly compressible SPH is a few % and decays), and the
@@ -305,7 +304,6 @@ MARTIN_MOYCE = np.array([  # n^2 = 2, a = 2.25 in: (t sqrt(2g/a), front / a), th
     [0.832, 1.217], [1.219, 1.474], [1.997, 2.292], [2.547, 2.995]])
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("scheme", ["symplectic", "verlet"])
 def test_dam_break_front_against_martin_moyce(scheme):
     """Surge front within 10% of Martin & Moyce (1952) up to t sqrt(2g/a) = 3 at a/dx = 20, with

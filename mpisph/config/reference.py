@@ -9,7 +9,7 @@ from .toml import dumps_toml
 def reference_markdown() -> str:
     """The case-file reference, generated from SCHEMA (docs/case-reference.md is checked against it)."""
     lines = ["# Case-file reference", "",
-             "Generated from `mpisph/config.py` by `python -m mpisph --case-reference`; a test checks that "
+             "Generated from `mpisph/config/schema.py` by `python -m mpisph --case-reference`; a test checks that "
              "this file matches.", ""]
     for section, keys in SCHEMA.items():
         lines += [f"## [{section}]", "", "| key | type | unit | default | valid | meaning |",
