@@ -116,6 +116,69 @@ def test_the_floor_at_rho0_is_optional():
     assert floored.rho[0] == RHO0
 
 
+C0 = 20.0
+B_COEF = RHO0 * C0 ** 2 / 7.0
+GRAVITY = 9.81
+
+
+def _tait(rho):
+    return B_COEF * ((rho / RHO0) ** 7 - 1.0)
+
+
+def _tait_inverse(p):
+    return RHO0 * (1.0 + p / B_COEF) ** (1.0 / 7.0)
+
+
+HYDROSTATIC = dict(density_mode="hydrostatic", gravity=GRAVITY, b_coef=B_COEF, gamma=7.0, dx=DX)
+
+
+def test_hydrostatic_mode_carries_still_water_pressure_to_the_bed():
+    """mDBC2's pressure cloning: in water at rest (the Tait density of rho0 g (d - z), whose
+    pressure the clone's rho0 g continues exactly) every bed particle gets the hydrostatic density
+    at its own depth. rho_g is exact only for a linear field, and with c0 = 20 m/s the Tait density
+    is curved: half its second derivative (0.14 kg/m^3 over the 0.28 m depth squared) times the
+    support squared is 1.2e-3 kg/m^3, the tolerance's 2e-3 (measured: 3.6e-4)."""
+    depth = 14 * DX
+    fx, fz = _lattice(31, 14)
+    frho = hydrostatic_density(depth - fz, RHO0, GRAVITY, C0, 7.0)
+    bx = 15 * DX + np.array([0.0, 0.5, 0.0, 0.5, 0.0, 0.5]) * DX
+    bz = -0.5 * DX * np.arange(6)
+    out, counts = _correct((fx, fz, frho, 0 * fx, 0 * fx), (bx, bz), (bx, DX - bz), **HYDROSTATIC)
+    assert counts.tolist() == [bx.size, 0, 0]
+    exact = hydrostatic_density(depth - bz, RHO0, GRAVITY, C0, 7.0)
+    assert np.abs(out.rho[:bx.size] - exact).max() < 2e-3
+
+
+def test_hydrostatic_mode_ignores_the_density_gradient():
+    """Under a thin film whose density gradient is steep (as in a swash whose particles are
+    compressed against the beach) the gradient mode extrapolates the gradient over the particle's
+    distance from its ghost node, the hydrostatic mode does not: rho_b is the Tait inverse of
+    p(rho_g) + rho0 g (z_g - z_b), rho_g the corrected system's value at the ghost node (the linear
+    field's own, to round-off)."""
+    fx, fz = _lattice(31, 3)
+    frho = RHO0 + 2000.0 * (0.09 - fz)  # 0.09 m: the field rises towards the bed
+    bx, bz = np.array([15 * DX]), np.array([-2.5 * DX])
+    ghost_z = DX - bz
+    gradient, _ = _correct((fx, fz, frho, 0 * fx, 0 * fx), (bx, bz), (bx, ghost_z))
+    hydrostatic, counts = _correct((fx, fz, frho, 0 * fx, 0 * fx), (bx, bz), (bx, ghost_z), **HYDROSTATIC)
+    rho_g = RHO0 + 2000.0 * (0.09 - ghost_z[0])
+    assert gradient.rho[0] == pytest.approx(RHO0 + 2000.0 * (0.09 - bz[0]), rel=1e-9)
+    assert counts.tolist() == [1, 0, 0]
+    expected = _tait_inverse(_tait(rho_g) + RHO0 * GRAVITY * (ghost_z[0] - bz[0]))
+    assert hydrostatic.rho[0] == pytest.approx(expected, rel=1e-12)
+    assert hydrostatic.rho[0] < gradient.rho[0] - 100.0
+
+
+def test_hydrostatic_mode_on_a_barely_wet_ghost_node_takes_the_shepard_value_floored_at_rho0():
+    """Sum V_j W below 0.1 (one particle at the edge of the support): the Shepard density, floored at
+    rho0 (mDBC2 keeps such a node from pulling), then the clone."""
+    gx, gz = 0.3, 0.4
+    x, z, rho = np.array([gx + 1.8 * H]), np.array([gz]), np.array([990.0])
+    out, counts = _correct((x, z, rho, 0 * x, 0 * x), ([gx], [gz - DX]), ([gx], [gz]), **HYDROSTATIC)
+    assert counts.tolist() == [0, 1, 0]
+    assert out.rho[0] == pytest.approx(_tait_inverse(RHO0 * GRAVITY * DX), rel=1e-12)
+
+
 def _shepard(ghost, x, z, rho, kernel="cubic_spline"):
     k = KERNELS[kernel]
     w = k.w(np.hypot(x - ghost[0], z - ghost[1]) / H) / H ** 2

@@ -63,8 +63,11 @@ def flume_sets(case_path, lengthen):
 
     case = load_case(case_path)
     g = case.geometry
+    # strips cut on particle counts: cut on measured times they would follow the noise of the
+    # oversubscribed ranks, and the counts would not be those of a machine with a core per rank
     quiet = ["gauges.elevation_sections=[]", "gauges.elevation_x=[]", "gauges.velocity_sections=[]",
-             "gauges.profile_spacing=0", "run.snapshot_interval=0", "run.checkpoint_interval=0"]
+             "gauges.profile_spacing=0", "run.snapshot_interval=0", "run.checkpoint_interval=0",
+             'decomposition.balance_by="count"']
     if lengthen == 1:
         return quiet
     extra = g.length * (lengthen - 1)

@@ -131,6 +131,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "velocity": _k(str, "original", "", "mDBC: the boundary particles' velocity in the pair terms: their "
                        "prescribed one (original), 2 v_wall - v_ghost (no_slip) or the ghost node's with its "
                        "normal part reversed (free_slip).", choices=("original", "no_slip", "free_slip")),
+        "density": _k(str, "gradient", "", "mDBC: the boundary particle's density from its ghost node's: "
+                      "extrapolated along the fluid's density gradient (gradient, English et al. 2022), or the "
+                      "ghost node's pressure carried to the particle hydrostatically along the normal "
+                      "(hydrostatic, DualSPHysics 5.4's mDBC2, which stays bounded where a thin swash film "
+                      "makes the gradient meaningless).", choices=("gradient", "hydrostatic")),
     },
     "integrator": {
         "scheme": _k(str, "predictor_corrector", "", "Time integrator.", choices=INTEGRATORS),

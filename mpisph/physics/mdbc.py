@@ -28,7 +28,16 @@ particle's prescribed velocity (zero, or the paddle's) and n the interface's uni
   its tangential part kept, its normal part reversed, so on the interface the fluid neither
   enters the wall nor feels a shear.
 With no fluid at all the particle keeps v_wall in every mode (DualSPHysics' mDBC2 does so for a
-ghost node out of the water). DualSPHysics does not floor the mDBC density at rho0 (its DBC floor
+ghost node out of the water).
+
+The HYDROSTATIC density mode is DualSPHysics 5.4's mDBC2 (InteractionMdbc2CorrectionT2) with the
+Tait equation: rho_g alone (no gradient) from the system where |det A_g| >= the limit and the
+system is well conditioned (dx^2 ||A_g||_inf ||A_g^-1||_inf <= 50), else the Shepard value,
+floored at rho0 where sum_j V_j W < 0.1; then the ghost node's pressure is carried to the particle
+along the normal, p_b = p(rho_g) + rho0 (g . n) ((r_b - r_g) . n), and rho_b = p^-1(p_b). On a bed
+that adds rho0 g times the particle's distance below its ghost node, whatever the fluid's density
+gradient: bounded where a thin film over the beach leaves the gradient undetermined. The wall's
+own acceleration (DualSPHysics' motace, the paddle's) is left out. DualSPHysics does not floor the mDBC density at rho0 (its DBC floor
 acts on the integrated density it then overwrites); floor_at_rho0 applies physics/boundary.py's.
 """
 
@@ -53,11 +62,19 @@ BRANCH_NAMES = ("first_order", "shepard", "no_fluid")
 NOT_BOUNDARY = -1  # the branch of an owned fluid particle, which mDBC leaves alone
 # DualSPHysics' determlimit: |det A_g| below it falls back to the Shepard value (1e+3 forces it)
 DETERMINANT_LIMIT = 1e-3
+# how rho_b follows from the ghost node (see the module docstring)
+GRADIENT, HYDROSTATIC = 0, 1
+DENSITY_MODES = {"gradient": GRADIENT, "hydrostatic": HYDROSTATIC}
+# mDBC2's limits: the scaled condition number above which A_g is ill conditioned, and the kernel
+# sum sum_j V_j W below which the ghost node counts as barely wet
+CONDITION_LIMIT = 50.0
+WET_LIMIT = 0.1
 
 # what the correction needs of the case: kernel id, h and support (in h), rho0, the velocity mode
-# (VELOCITY_MODES), the determinant limit and whether rho_b is floored at rho0
+# (VELOCITY_MODES), the determinant limit, whether rho_b is floored at rho0, the density mode
+# (DENSITY_MODES) and, for HYDROSTATIC, gravity, the Tait B and gamma and the particle spacing
 MdbcParameters = namedtuple("MdbcParameters", "kid h support rho0 velocity_mode determinant_limit "
-                                              "floor_at_rho0")
+                                              "floor_at_rho0 density_mode gravity b_coef gamma dx")
 # per owned particle (rows up to n_owned; fluid rows: ghost_x, ghost_z and the normal unused):
 # the ghost node's position, the interface's unit normal and the prescribed (wall) velocity
 GhostNodes = namedtuple("GhostNodes", "x z normal_x normal_z wall_u wall_w")
@@ -73,11 +90,15 @@ _SUMS = 14
 
 
 def mdbc_parameters(kid: int, h: float, support: float, rho0: float, velocity_mode: str,
-                    determinant_limit: float = DETERMINANT_LIMIT, floor_at_rho0: bool = False):
+                    determinant_limit: float = DETERMINANT_LIMIT, floor_at_rho0: bool = False,
+                    density_mode: str = "gradient", gravity: float = 9.81, b_coef: float = 1.0,
+                    gamma: float = 7.0, dx: float = 1.0):
     if velocity_mode not in VELOCITY_MODES:
         raise ValueError(f"unknown mDBC velocity mode {velocity_mode!r}: one of {', '.join(VELOCITY_MODES)}")
+    if density_mode not in DENSITY_MODES:
+        raise ValueError(f"unknown mDBC density mode {density_mode!r}: one of {', '.join(DENSITY_MODES)}")
     return MdbcParameters(kid, h, support, rho0, VELOCITY_MODES[velocity_mode], determinant_limit,
-                          floor_at_rho0)
+                          floor_at_rho0, DENSITY_MODES[density_mode], gravity, b_coef, gamma, dx)
 
 
 def ghost_nodes(x, z, geometry, wall_u, wall_w) -> GhostNodes:
@@ -156,6 +177,48 @@ def _first_order(sums):
 
 
 @nb.njit(cache=True)
+def _scaled_condition(sums, det, dx):
+    """dx^2 ||A_g||_inf ||A_g^-1||_inf, mDBC2's test of a well-conditioned A_g (det != 0)."""
+    a = sums[_A:_A + 9]
+    norm = max(abs(a[0]) + abs(a[1]) + abs(a[2]), abs(a[3]) + abs(a[4]) + abs(a[5]),
+               abs(a[6]) + abs(a[7]) + abs(a[8]))
+    # the inverse's rows from the cofactors (the adjugate's columns), over det
+    inverse = np.empty(9)
+    inverse[0] = a[4] * a[8] - a[5] * a[7]
+    inverse[1] = a[2] * a[7] - a[1] * a[8]
+    inverse[2] = a[1] * a[5] - a[2] * a[4]
+    inverse[3] = a[5] * a[6] - a[3] * a[8]
+    inverse[4] = a[0] * a[8] - a[2] * a[6]
+    inverse[5] = a[2] * a[3] - a[0] * a[5]
+    inverse[6] = a[3] * a[7] - a[4] * a[6]
+    inverse[7] = a[1] * a[6] - a[0] * a[7]
+    inverse[8] = a[0] * a[4] - a[1] * a[3]
+    inverse_norm = max(abs(inverse[0]) + abs(inverse[1]) + abs(inverse[2]),
+                       abs(inverse[3]) + abs(inverse[4]) + abs(inverse[5]),
+                       abs(inverse[6]) + abs(inverse[7]) + abs(inverse[8])) / abs(det)
+    return dx * dx * norm * inverse_norm
+
+
+@nb.njit(cache=True)
+def _hydrostatic_density(sums, det, rho_g, offset_x, offset_z, normal_x, normal_z, params):
+    """HYDROSTATIC: rho_b and its branch from the ghost node's sums (offset = r_b - r_g)."""
+    shepard_sum = sums[_A]
+    if shepard_sum <= 0.0:
+        return params.rho0, NO_FLUID
+    shepard = sums[_B] / shepard_sum
+    if shepard_sum < WET_LIMIT:
+        rho_ghost, branch = max(params.rho0, shepard), SHEPARD
+    elif abs(det) >= params.determinant_limit and _scaled_condition(sums, det, params.dx) <= CONDITION_LIMIT:
+        rho_ghost, branch = rho_g, FIRST_ORDER
+    else:
+        rho_ghost, branch = shepard, SHEPARD
+    p_ghost = params.b_coef * ((rho_ghost / params.rho0) ** params.gamma - 1.0)
+    along_normal = offset_x * normal_x + offset_z * normal_z
+    p_b = p_ghost + params.rho0 * (-params.gravity * normal_z) * along_normal
+    return params.rho0 * max(1.0 + p_b / params.b_coef, 0.0) ** (1.0 / params.gamma), branch
+
+
+@nb.njit(cache=True)
 def boundary_velocity(mode, ghost_u, ghost_w, wall_u, wall_w, normal_x, normal_z):
     """v_b of the velocity mode (ORIGINAL, NO_SLIP, FREE_SLIP) from v_g, v_wall and the normal."""
     if mode == NO_SLIP:
@@ -192,7 +255,10 @@ def mdbc_correction_binned(n_owned, particles, order, column_start, nodes, grid,
                     params.support, sums)
         det, rho_g, grad_x, grad_z = _first_order(sums)
         shepard_sum = sums[_A]
-        if abs(det) >= params.determinant_limit:
+        if params.density_mode == HYDROSTATIC:
+            rho_b, branch = _hydrostatic_density(sums, det, rho_g, particles.x[b] - xg, particles.z[b] - zg,
+                                                 nodes.normal_x[b], nodes.normal_z[b], params)
+        elif abs(det) >= params.determinant_limit:
             branch = FIRST_ORDER
             rho_b = rho_g + (particles.x[b] - xg) * grad_x + (particles.z[b] - zg) * grad_z
         elif shepard_sum > 0.0:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..physics.eos import tait_b
 from ..physics.mdbc import BRANCH_NAMES, GhostNodes, empty_result, mdbc_correction, mdbc_parameters
 from ..state import BOUNDARY_FIELDS, FLUID, particles_of
 
@@ -31,7 +32,11 @@ class ModifiedDynamicBoundary:
         # the ghost-node offsets and normals by global id (build's order), on every rank: they are
         # fixed in each particle's frame, so they need not travel with the particles
         self.geometry_by_gid = {name: particles[name] for name in BOUNDARY_FIELDS}
-        self.parameters = mdbc_parameters(kernel.kid, h, kernel.support, case.physics.rho0, case.boundary.velocity)
+        ph = case.physics
+        self.parameters = mdbc_parameters(kernel.kid, h, kernel.support, ph.rho0, case.boundary.velocity,
+                                          density_mode=case.boundary.density, gravity=ph.gravity,
+                                          b_coef=tait_b(case.c0, ph.rho0, ph.gamma), gamma=ph.gamma,
+                                          dx=case.particles.dx)
         self.slip = case.boundary.velocity != "original"
         boundary = particles["kind"] != FLUID
         # a ghost node this far from its particle in x, plus a support, is what the halo must cover
