@@ -70,13 +70,14 @@ def test_mdbc_keeps_still_water_hydrostatic_down_to_the_first_fluid_row():
 
 @pytest.mark.mpi
 @pytest.mark.timeout(400)
-def test_a_short_flume_with_mdbc_keeps_its_fluid_and_its_bits_on_1_and_2_ranks(tmp_path):
-    """A 4 m flume with a 1:10 beach and the seed paper's wave, mDBC with no-slip walls: no fluid
-    particle gets through the bed, and both rank counts end with the same particles, bit for bit
-    (the ghost nodes of the particles beside a strip edge take the neighbour's fluid through the
-    wider halo)."""
+@pytest.mark.parametrize("density, velocity", [("gradient", "no_slip"), ("hydrostatic", "free_slip")])
+def test_a_short_flume_with_mdbc_keeps_its_fluid_and_its_bits_on_1_and_2_ranks(tmp_path, density, velocity):
+    """A 4 m flume with a 1:10 beach and the seed paper's wave, mDBC: no fluid particle gets through
+    the bed, and both rank counts end with the same particles, bit for bit (the ghost nodes of the
+    particles beside a strip edge take the neighbour's fluid through the wider halo)."""
     common = ["run/depadova_test1.toml", "--t-end", "0.6", "--quiet", "--set", "boundary.kind=mdbc",
-              "--set", "boundary.velocity=no_slip", "--set", "particles.dx=0.04", "--set", "particles.h=0.0555",
+              "--set", f"boundary.velocity={velocity}", "--set", f"boundary.density={density}",
+              "--set", "particles.dx=0.04", "--set", "particles.h=0.0555",
               "--set", "geometry.length=4.0", "--set", "geometry.bottom_x=[0.0, 2.0, 4.0]", "--set",
               "geometry.bottom_z=[0.0, 0.0, 0.2]", "--set", "gauges.elevation_sections=[]", "--set",
               "gauges.velocity_sections=[]", "--set", "gauges.elevation_x=[1.0]", "--set",
