@@ -88,7 +88,10 @@ def main(argv=None):
     args = p.parse_args(argv)
     ranks = [int(r) for r in args.ranks.split(",")]
     latency, bandwidth = args.latency_us * 1e-6, args.bandwidth_gbs * 1e9
-    report = {"case": args.case, "latency_s": latency, "bandwidth_b_per_s": bandwidth, "flumes": {}}
+    case_path = Path(args.case).resolve()
+    root = Path(__file__).resolve().parent.parent
+    shown = str(case_path.relative_to(root)) if case_path.is_relative_to(root) else case_path.name
+    report = {"case": shown, "latency_s": latency, "bandwidth_b_per_s": bandwidth, "flumes": {}}
     for label, lengthen in (("case", 1), (f"{args.lengthen}x longer", args.lengthen)):
         sets = flume_sets(args.case, lengthen)
         rows = [measure(args.case, r, args.steps, sets) for r in ranks]
