@@ -230,25 +230,53 @@ def compute_rates(n_owned, particles, grid, params, shifting, out):
 def rates_of_slice(first, last, n_owned, prepared, params, shifting, out):
     """compute_rates for the sorted particles first .. last - 1 alone. Without the GIL: threads may
     take disjoint slices at once (solver/threads.py), and as every particle's sums are its own, the
-    bits do not depend on how the particles are shared out.
+    bits do not depend on how the particles are shared out."""
+    h = params.h
+    inv_h = 1.0 / h
+    inv_h2 = inv_h * inv_h
+    coefficients = (h, inv_h, inv_h2 * inv_h2, (params.support * h) ** 2, 0.01 * h * h, params.alpha,
+                    params.boundary_viscosity_factor, 2.0 * params.delta * h * params.c0,
+                    params.rho0 * params.gravity / (params.c0 * params.c0))
+    return slice_sums(plain_fluid_sums, coefficients, first, last, n_owned, prepared, params, shifting, out,
+                      None, None, None)
 
-    Each kernel has its own copy of the loops (the kernel is an argument of the inlined sums), so
-    no kernel's branches sit in the loop of another."""
+
+@nb.njit(**INNER)
+def plain_fluid_sums(kernel_g, j0, j1, a, s, coefficients, riemann, stress, correction):
+    """fluid_sums with the traversal's arguments (no levers: riemann, stress and correction are None)."""
+    h, inv_h, inv_h4, support2, eta2, alpha, boundary_factor, diffusion, hydrostatic_gradient = coefficients
+    return fluid_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2, alpha, boundary_factor,
+                      diffusion, hydrostatic_gradient)
+
+
+@nb.njit(**INNER)
+def slice_sums(fluid_sums_of, coefficients, first, last, n_owned, prepared, params, shifting, out, riemann,
+               stress, correction):
+    """The pair sums of the sorted particles first .. last - 1 with fluid_sums_of(kernel_g, j0, j1, a,
+    s, coefficients, riemann, stress, correction) as a fluid particle's sums over one window
+    (plain_fluid_sums, or physics/schemes.py's with the levers). Each kernel has its own copy of the
+    loops (the kernel is an argument of the inlined sums), so no kernel's branches sit in the loop of
+    another."""
     order = prepared.order
     ranges = prepared.ranges
     s = prepared.sorted
     kid = params.kid
     if kid == CUBIC:
-        return _slice(cubic_g, cubic_w, first, last, n_owned, order, ranges, s, params, shifting, out)
+        return _traverse(fluid_sums_of, coefficients, cubic_g, cubic_w, first, last, n_owned, order, ranges, s,
+                         params, shifting, out, riemann, stress, correction)
     if kid == WENDLAND:
-        return _slice(wendland_g, wendland_w, first, last, n_owned, order, ranges, s, params, shifting, out)
+        return _traverse(fluid_sums_of, coefficients, wendland_g, wendland_w, first, last, n_owned, order, ranges,
+                         s, params, shifting, out, riemann, stress, correction)
     if kid == QUINTIC:
-        return _slice(quintic_g, quintic_w, first, last, n_owned, order, ranges, s, params, shifting, out)
-    return _slice(gaussian_g, gaussian_w, first, last, n_owned, order, ranges, s, params, shifting, out)
+        return _traverse(fluid_sums_of, coefficients, quintic_g, quintic_w, first, last, n_owned, order, ranges,
+                         s, params, shifting, out, riemann, stress, correction)
+    return _traverse(fluid_sums_of, coefficients, gaussian_g, gaussian_w, first, last, n_owned, order, ranges, s,
+                     params, shifting, out, riemann, stress, correction)
 
 
 @nb.njit(**INNER)
-def _slice(kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params, shifting, out):
+def _traverse(fluid_sums_of, coefficients, kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params,
+              shifting, out, riemann, stress, correction):
     optional = shifting or params.xsph > 0.0
     h = params.h
     inv_h = 1.0 / h
@@ -256,8 +284,6 @@ def _slice(kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params, s
     inv_h4 = inv_h2 * inv_h2
     support2 = (params.support * h) ** 2
     eta2 = 0.01 * h * h
-    diffusion = 2.0 * params.delta * h * params.c0
-    hydrostatic_gradient = params.rho0 * params.gravity / (params.c0 * params.c0)
     pairs = 0
     for a in range(first, last):
         i = order[a]
@@ -273,9 +299,8 @@ def _slice(kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params, s
             j0 = ranges[a, k, 0]
             j1 = ranges[a, k, 1]
             if is_fluid:
-                d, fx, fz, m, count = fluid_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2,
-                                                 params.alpha, params.boundary_viscosity_factor, diffusion,
-                                                 hydrostatic_gradient)
+                d, fx, fz, m, count = fluid_sums_of(kernel_g, j0, j1, a, s, coefficients, riemann, stress,
+                                                    correction)
                 ax += fx
                 az += fz
             elif params.boundary_continuity and s.fluid_before[j1] > s.fluid_before[j0]:  # else no fluid near

@@ -35,14 +35,12 @@ import numba as nb
 import numpy as np
 
 from .correction import correction_matrices
-from .kernels import (CUBIC, QUINTIC, WENDLAND, cubic_g, cubic_w, gaussian_g, gaussian_w, quintic_g,
-                      quintic_w, wendland_g, wendland_w)
-from .rates import INNER, VECTOR, boundary_sums, optional_sums, prepare, rates_of_slice
+from .rates import INNER, VECTOR, prepare, rates_of_slice, slice_sums
 from .sps import sps_stress
 from .terms import (artificial_viscosity, corrected_gradient, density_diffusion, laminar_viscosity,
                     riemann_continuity, riemann_dissipation, riemann_limiter, riemann_pressure_parts,
                     signal_velocity, sps_divergence)
-from .vector import bits_float, float_bits
+from .vector import float_bits
 
 
 def uses_pre_pass(params) -> bool:
@@ -73,76 +71,20 @@ def compute_scheme_rates(n_owned, particles, grid, params, shifting, out) -> int
 @nb.njit(nogil=True, **VECTOR)
 def scheme_rates_of_slice(first, last, n_owned, prepared, params, shifting, out, riemann, stress, correction):
     """rates_of_slice with the levers: riemann the limiter eta or None, stress the SPS tau / rho^2 of the
-    sorted particles (physics/sps.py) or None, correction their L (physics/correction.py) or None."""
-    order = prepared.order
-    ranges = prepared.ranges
-    s = prepared.sorted
-    kid = params.kid
-    # the levers go down as arguments of their own: Numba prunes a branch on an argument being None,
-    # not on an item of a tuple
-    if kid == CUBIC:
-        return _scheme_slice(cubic_g, cubic_w, first, last, n_owned, order, ranges, s, params, shifting,
-                             out, riemann, stress, correction)
-    if kid == WENDLAND:
-        return _scheme_slice(wendland_g, wendland_w, first, last, n_owned, order, ranges, s, params, shifting,
-                             out, riemann, stress, correction)
-    if kid == QUINTIC:
-        return _scheme_slice(quintic_g, quintic_w, first, last, n_owned, order, ranges, s, params, shifting,
-                             out, riemann, stress, correction)
-    return _scheme_slice(gaussian_g, gaussian_w, first, last, n_owned, order, ranges, s, params, shifting,
-                         out, riemann, stress, correction)
-
-
-@nb.njit(**INNER)
-def _scheme_slice(kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params, shifting, out, riemann,
-                  stress, correction):
-    optional = shifting or params.xsph > 0.0
+    sorted particles (physics/sps.py) or None, correction their L (physics/correction.py) or None. The
+    levers go down as arguments of their own: Numba prunes a branch on an argument being None, not on
+    an item of a tuple."""
     h = params.h
-    inv_h = 1.0 / h
-    inv_h4 = inv_h ** 4
-    support2 = (params.support * h) ** 2
-    eta2 = 0.01 * h * h
-    diffusion = 2.0 * params.delta * h * params.c0
-    hydrostatic_gradient = params.rho0 * params.gravity / (params.c0 * params.c0)
     factor = params.boundary_viscosity_factor
     # what replaces the artificial viscosity, and where
     alpha_fluid = 0.0 if (riemann is not None or stress is not None) else params.alpha
     alpha_boundary = 0.0 if stress is not None else params.alpha * factor
-    coefficients = (h, inv_h, inv_h4, support2, eta2, alpha_fluid, alpha_boundary, diffusion,
-                    hydrostatic_gradient, params.kinematic_viscosity, params.kinematic_viscosity * factor)
-    pairs = 0
-    for a in range(first, last):
-        i = order[a]
-        if i >= n_owned:
-            continue
-        drho = 0.0
-        ax = 0.0
-        az = 0.0
-        mu_bits = 0
-        received = 0
-        is_fluid = s.fluid_count[a] == 1
-        for k in range(ranges.shape[1]):
-            j0 = ranges[a, k, 0]
-            j1 = ranges[a, k, 1]
-            if is_fluid:
-                d, fx, fz, m, count = scheme_fluid_sums(kernel_g, j0, j1, a, s, coefficients, riemann, stress,
-                                                        correction)
-                ax += fx
-                az += fz
-            elif params.boundary_continuity and s.fluid_before[j1] > s.fluid_before[j0]:  # else no fluid near
-                d, m, count = boundary_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2)
-            else:
-                continue
-            drho += d
-            mu_bits = max(mu_bits, m)
-            received += count
-        out.drho[i] = drho
-        out.ax[i] = ax
-        out.az[i] = az - params.gravity if is_fluid else 0.0
-        out.mu[i] = bits_float(mu_bits)
-        pairs += received - 1 if is_fluid else received  # a fluid particle is inside its own support
-        optional_sums(kernel_g, kernel_w, a, i, is_fluid, optional, ranges, s, params, shifting, out)
-    return pairs
+    coefficients = (h, 1.0 / h, (1.0 / h) ** 4, (params.support * h) ** 2, 0.01 * h * h, alpha_fluid,
+                    alpha_boundary, 2.0 * params.delta * h * params.c0,
+                    params.rho0 * params.gravity / (params.c0 * params.c0), params.kinematic_viscosity,
+                    params.kinematic_viscosity * factor)
+    return slice_sums(scheme_fluid_sums, coefficients, first, last, n_owned, prepared, params, shifting, out,
+                      riemann, stress, correction)
 
 
 @nb.njit(**INNER)
