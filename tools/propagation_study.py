@@ -99,6 +99,11 @@ VARIANTS.update({
     "mdbc_hydrostatic_free_slip": BIESEL + ["boundary.kind=\"mdbc\"", "boundary.density=\"hydrostatic\"",
                                             "boundary.velocity=\"free_slip\""],
     "kgc": BIESEL + ["physics.kernel_correction=true"],
+    "kgc_mdbc_hydrostatic": BIESEL + ["physics.kernel_correction=true", "boundary.kind=\"mdbc\"",
+                                      "boundary.density=\"hydrostatic\""],
+    # the same with Verlet steps, at half the cost, for full-resolution runs
+    "biesel_verlet": BIESEL + ["integrator.scheme=\"verlet\""],
+    "kgc_verlet": BIESEL + ["physics.kernel_correction=true", "integrator.scheme=\"verlet\""],
     "riemann": BIESEL + ["physics.riemann=true"],
     "laminar_sps": BIESEL + ["physics.viscosity=\"laminar_sps\""],
 })
