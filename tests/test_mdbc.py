@@ -169,6 +169,20 @@ def test_hydrostatic_mode_ignores_the_density_gradient():
     assert hydrostatic.rho[0] < gradient.rho[0] - 100.0
 
 
+def test_the_scaled_condition_number_is_that_of_the_matrix():
+    """mDBC2's test, dx^2 ||A||_inf ||A^-1||_inf, from the cofactors against NumPy's inverse: the
+    same to round-off (1e-12 relative) on random matrices."""
+    from mpisph.physics.mdbc import _SUMS, _scaled_condition
+
+    rng = np.random.default_rng(3)
+    for _ in range(5):
+        a = rng.normal(size=(3, 3))
+        sums = np.zeros(_SUMS)
+        sums[:9] = a.ravel()
+        expected = DX ** 2 * np.abs(a).sum(axis=1).max() * np.abs(np.linalg.inv(a)).sum(axis=1).max()
+        assert _scaled_condition(sums, np.linalg.det(a), DX) == pytest.approx(expected, rel=1e-12)
+
+
 def test_hydrostatic_mode_on_a_barely_wet_ghost_node_takes_the_shepard_value_floored_at_rho0():
     """Sum V_j W below 0.1 (one particle at the edge of the support): the Shepard density, floored at
     rho0 (mDBC2 keeps such a node from pulling), then the clone."""

@@ -21,6 +21,28 @@ def _final_state(run_dir):
     return state, {k: v[order] for k, v in fields.items()}
 
 
+def final_states(mpisph_run, tmp_path, args, ranks=(1,), env=None, timeout=120, label="r"):
+    """{count: _final_state} of the run `args` on each rank count (or, with env a function of the
+    count, each environment), each in its own run directory under tmp_path."""
+    states = {}
+    for count in ranks:
+        out = tmp_path / f"{label}{count}"
+        proc = mpisph_run(args + ["--out", out], ranks=1 if env else count, timeout=timeout,
+                          **({"env": env(count)} if env else {}))
+        assert proc.returncode == 0, proc.stderr
+        states[count] = _final_state(out)
+    return states
+
+
+def assert_same_bits(reference, other, what):
+    """Every dataset of two _final_state results bitwise equal, after the same number of steps."""
+    (ref_state, ref), (state, fields) = reference, other
+    assert state["step"] == ref_state["step"]
+    assert fields.keys() == ref.keys()
+    for name in ref:  # every written dataset, pressure included
+        assert np.array_equal(fields[name], ref[name]), f"{name} differs on {what}"
+
+
 @pytest.mark.timeout(200)
 @pytest.mark.parametrize("ranks", [2, 3])
 def test_ghosts_and_migration_against_brute_force(ranks):
@@ -44,21 +66,11 @@ def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run, scheme
               "physics.shifting=2", "--set", f'integrator.scheme="{scheme}"', "--set",
               "decomposition.rebalance_interval=50", "--set", "decomposition.imbalance_threshold=0.0",
               "--quiet"]
-    states = {}
-    for ranks in (1, 2, 3):
-        out = tmp_path / f"r{ranks}"
-        proc = mpisph_run(common + ["--out", out], ranks=ranks, timeout=120)
-        assert proc.returncode == 0, proc.stderr
-        states[ranks] = _final_state(out)
-    step1, ref = states[1]
-    assert step1["step"] > 300
+    states = final_states(mpisph_run, tmp_path, common, ranks=(1, 2, 3))
+    assert states[1][0]["step"] > 300
+    assert set(PREVIOUS_STEP_FIELDS) <= states[1][1].keys() or scheme != "verlet"
     for ranks in (2, 3):
-        step, fields = states[ranks]
-        assert step["step"] == step1["step"]
-        assert fields.keys() == ref.keys()
-        assert set(PREVIOUS_STEP_FIELDS) <= fields.keys() or scheme != "verlet"
-        for name in ref:  # every written dataset, pressure included
-            assert np.array_equal(fields[name], ref[name]), f"{name} differs on {ranks} ranks"
+        assert_same_bits(states[1], states[ranks], f"{ranks} ranks")
 
 
 @pytest.mark.timeout(400)
@@ -73,19 +85,10 @@ def test_dam_break_with_each_scheme_lever_bitwise_identical_on_1_2_3_ranks(tmp_p
     common = ["run/dam_break.toml", "--t-end", "0.05", "--set", "particles.dx=0.01", "--set",
               "physics.shifting=2", "--set", lever, "--set", "decomposition.rebalance_interval=50", "--set",
               "decomposition.imbalance_threshold=0.0", "--quiet"]
-    states = {}
-    for ranks in (1, 2, 3):
-        out = tmp_path / f"r{ranks}"
-        proc = mpisph_run(common + ["--out", out], ranks=ranks, timeout=120)
-        assert proc.returncode == 0, proc.stderr
-        states[ranks] = _final_state(out)
-    step1, ref = states[1]
-    assert step1["step"] > 300
+    states = final_states(mpisph_run, tmp_path, common, ranks=(1, 2, 3))
+    assert states[1][0]["step"] > 300
     for ranks in (2, 3):
-        step, fields = states[ranks]
-        assert step["step"] == step1["step"]
-        for name in ref:
-            assert np.array_equal(fields[name], ref[name]), f"{name} differs on {ranks} ranks"
+        assert_same_bits(states[1], states[ranks], f"{ranks} ranks")
 
 
 @pytest.mark.timeout(120)

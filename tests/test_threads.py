@@ -4,10 +4,9 @@ import os
 from pathlib import Path
 
 import numba
-import numpy as np
 import pytest
 from mpi4py import MPI
-from test_mpi import _final_state
+from test_mpi import assert_same_bits, final_states
 
 from mpisph.config import load_case
 from mpisph.physics.rates import VECTOR, empty_rates, prepare, rates_of_slice
@@ -57,17 +56,10 @@ def test_the_pair_loop_is_vectorised():
 def test_one_and_two_threads_give_the_same_bits(tmp_path, mpisph_run, case):
     """MPISPH_THREADS=2 shares each pair sum's particles out to two threads; every particle's sums
     are its own, so the final state is bitwise what one thread gives, every field."""
-    states = {}
-    for threads in (1, 2):
-        out = tmp_path / f"t{threads}"
-        proc = mpisph_run([*case, "--quiet", "--out", out], ranks=1, timeout=200,
-                          env={"MPISPH_THREADS": str(threads)})
-        assert proc.returncode == 0, proc.stderr
-        states[threads] = _final_state(out)
-    (one_state, one), (two_state, two) = states[1], states[2]
-    assert one_state["step"] == two_state["step"] > 100
-    for name in one:
-        assert np.array_equal(one[name], two[name]), name
+    states = final_states(mpisph_run, tmp_path, [*case, "--quiet"], ranks=(1, 2), timeout=200, label="t",
+                          env=lambda threads: {"MPISPH_THREADS": str(threads)})
+    assert states[1][0]["step"] > 100
+    assert_same_bits(states[1], states[2], "2 threads")
 
 
 @pytest.mark.mpi
@@ -77,16 +69,9 @@ def test_dam_break_bitwise_identical_on_8_ranks(tmp_path, mpisph_run):
     give bitwise the particles of one rank: every strip only a few columns wide, the halos the
     largest part of each rank's particles."""
     common = ["run/dam_break.toml", "--t-end", "0.02", "--set", "particles.dx=0.01", "--quiet"]
-    states = {}
-    for ranks in (1, 8):
-        out = tmp_path / f"r{ranks}"
-        proc = mpisph_run(common + ["--out", out], ranks=ranks, timeout=500)
-        assert proc.returncode == 0, proc.stderr
-        states[ranks] = _final_state(out)
-    (one_state, one), (eight_state, eight) = states[1], states[8]
-    assert one_state["step"] == eight_state["step"] > 100
-    for name in one:
-        assert np.array_equal(one[name], eight[name]), name
+    states = final_states(mpisph_run, tmp_path, common, ranks=(1, 8), timeout=500)
+    assert states[1][0]["step"] > 100
+    assert_same_bits(states[1], states[8], "8 ranks")
 
 
 def test_a_bad_thread_count_is_refused(monkeypatch):

@@ -178,24 +178,13 @@ def _first_order(sums):
 
 @nb.njit(cache=True)
 def _scaled_condition(sums, det, dx):
-    """dx^2 ||A_g||_inf ||A_g^-1||_inf, mDBC2's test of a well-conditioned A_g (det != 0)."""
-    a = sums[_A:_A + 9]
-    norm = max(abs(a[0]) + abs(a[1]) + abs(a[2]), abs(a[3]) + abs(a[4]) + abs(a[5]),
-               abs(a[6]) + abs(a[7]) + abs(a[8]))
-    # the inverse's rows from the cofactors (the adjugate's columns), over det
-    inverse = np.empty(9)
-    inverse[0] = a[4] * a[8] - a[5] * a[7]
-    inverse[1] = a[2] * a[7] - a[1] * a[8]
-    inverse[2] = a[1] * a[5] - a[2] * a[4]
-    inverse[3] = a[5] * a[6] - a[3] * a[8]
-    inverse[4] = a[0] * a[8] - a[2] * a[6]
-    inverse[5] = a[2] * a[3] - a[0] * a[5]
-    inverse[6] = a[3] * a[7] - a[4] * a[6]
-    inverse[7] = a[1] * a[6] - a[0] * a[7]
-    inverse[8] = a[0] * a[4] - a[1] * a[3]
-    inverse_norm = max(abs(inverse[0]) + abs(inverse[1]) + abs(inverse[2]),
-                       abs(inverse[3]) + abs(inverse[4]) + abs(inverse[5]),
-                       abs(inverse[6]) + abs(inverse[7]) + abs(inverse[8])) / abs(det)
+    """dx^2 ||A_g||_inf ||A_g^-1||_inf, mDBC2's test of a well-conditioned A_g (det != 0); the
+    inverse's rows are the cofactors' columns over det."""
+    a0, a1, a2, a3, a4, a5, a6, a7, a8 = sums[_A:_A + 9]
+    norm = max(abs(a0) + abs(a1) + abs(a2), abs(a3) + abs(a4) + abs(a5), abs(a6) + abs(a7) + abs(a8))
+    inverse_norm = max(abs(a4 * a8 - a5 * a7) + abs(a2 * a7 - a1 * a8) + abs(a1 * a5 - a2 * a4),
+                       abs(a5 * a6 - a3 * a8) + abs(a0 * a8 - a2 * a6) + abs(a2 * a3 - a0 * a5),
+                       abs(a3 * a7 - a4 * a6) + abs(a1 * a6 - a0 * a7) + abs(a0 * a4 - a1 * a3)) / abs(det)
     return dx * dx * norm * inverse_norm
 
 
