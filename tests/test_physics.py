@@ -227,6 +227,14 @@ def test_shifting_moves_a_displaced_particle_back_towards_its_site():
         assert np.linalg.norm(move) < np.linalg.norm(offset)  # it does not overshoot the site
 
 
+def still_tank_interior(case, f):
+    """The fluid of a still tank at least 3h from its walls, bed and surface (and enough of it)."""
+    h, d, length = case.h, case.geometry.water_depth, case.geometry.length
+    inner = (f["kind"] == FLUID) & (f["x"] > 3 * h) & (f["x"] < length - 3 * h) & (f["z"] > 3 * h) & \
+        (f["z"] < d - 3 * h)
+    assert inner.sum() > 200
+    return inner
+
 def test_still_water_stays_hydrostatic_and_still():
     """After 1 s: pressure within 5% of rho g (d - z) at least 3h from walls and surface (the
     acoustic start-up transient of weakly compressible SPH is a few % and decays), and the
@@ -237,10 +245,8 @@ def test_still_water_stays_hydrostatic_and_still():
     sim = Simulation(case, MPI.COMM_WORLD, log=lambda m: None)
     run_in_memory(sim)
     f = sim.fields
-    h, d, length = case.h, case.geometry.water_depth, case.geometry.length
-    inner = (f["kind"] == FLUID) & (f["x"] > 3 * h) & (f["x"] < length - 3 * h) & (f["z"] > 3 * h) & \
-        (f["z"] < d - 3 * h)
-    assert inner.sum() > 200
+    d = case.geometry.water_depth
+    inner = still_tank_interior(case, f)
     p, c = np.empty(f["rho"].size), np.empty(f["rho"].size)
     equation_of_state(f["rho"], case.physics.rho0, sim.b_coef, case.physics.gamma, sim.c0, p, c)
     hydrostatic = case.physics.rho0 * case.physics.gravity * (d - f["z"])

@@ -14,6 +14,7 @@ import math
 import numpy as np
 import pytest
 from mpi4py import MPI
+from test_physics import still_tank_interior
 
 from mpisph.config import load_case, parse_override
 from mpisph.physics.correction import correction_matrices
@@ -403,9 +404,7 @@ def test_still_water_stays_at_rest(lever):
     sim = Simulation(case, MPI.COMM_WORLD, log=lambda m: None)
     run_in_memory(sim)
     f = sim.fields
-    h, d, length = case.h, case.geometry.water_depth, case.geometry.length
-    inner = (f["kind"] == FLUID) & (f["x"] > 3 * h) & (f["x"] < length - 3 * h) & (f["z"] > 3 * h) & \
-        (f["z"] < d - 3 * h)
-    assert inner.sum() > 200
+    d = case.geometry.water_depth
+    inner = still_tank_interior(case, f)
     assert np.hypot(f["u"], f["w"])[inner].max() < 0.1 * math.sqrt(case.physics.gravity * d)
     assert sim.removed == 0
