@@ -87,6 +87,8 @@ VARIANTS = {
 # instead of delta-SPH) with Biesel's theoretical stroke instead of the calibrated one
 NOW = RECOMMENDED + ["physics.delta=0", "physics.shepard_interval=30"]
 BIESEL = NOW + ["wavemaker.stroke=0"]
+CUBIC_VERLET = BIESEL + ["integrator.scheme=\"verlet\"", "particles.kernel=\"cubic_spline\"",
+                        f"particles.h_over_dx={1 / DX_OVER_H!r}"]
 VARIANTS.update({
     "now": NOW,
     "biesel": BIESEL,
@@ -105,6 +107,13 @@ VARIANTS.update({
     "biesel_verlet": BIESEL + ["integrator.scheme=\"verlet\""],
     "kgc_verlet": BIESEL + ["physics.kernel_correction=true", "integrator.scheme=\"verlet\""],
     "riemann": BIESEL + ["physics.riemann=true"],
+    # the seed paper's question on the best scheme: its cubic spline at Test 1's dx/h = 0.7213 and
+    # Test 2's 1.0377, with and without the kernel gradient correction
+    "cubic_verlet": CUBIC_VERLET,
+    "cubic_verlet_dx_h_1.0377": CUBIC_VERLET + ["particles.h_over_dx=0.9637"],
+    "kgc_cubic_verlet": CUBIC_VERLET + ["physics.kernel_correction=true"],
+    "kgc_cubic_verlet_dx_h_1.0377": CUBIC_VERLET + ["physics.kernel_correction=true",
+                                                    "particles.h_over_dx=0.9637"],
     "laminar_sps": BIESEL + ["physics.viscosity=\"laminar_sps\""],
 })
 
@@ -131,7 +140,8 @@ def run_variant(name, sets, args, out: Path):
         return run_dir
     dx = args.dx
     explicit_h = [s for s in sets if s.startswith("particles.h_over_dx=")]
-    h = dx * float(explicit_h[0].split("=")[1]) if explicit_h else dx / DX_OVER_H
+    # the last h_over_dx wins, as the last --set of a key does
+    h = dx * float(explicit_h[-1].split("=")[1]) if explicit_h else dx / DX_OVER_H
     cmd = [sys.executable, "-m", "mpisph", str(CASE), "--out", str(run_dir), "--quiet", "--overwrite",
            "--t-end", str(args.t_end), "--set", f"particles.dx={dx}", "--set", f"particles.h={h}",
            "--set", "case.name=\"study\""]
