@@ -106,6 +106,8 @@ VARIANTS.update({
     # the same with Verlet steps, at half the cost, for full-resolution runs
     "biesel_verlet": BIESEL + ["integrator.scheme=\"verlet\""],
     "kgc_verlet": BIESEL + ["physics.kernel_correction=true", "integrator.scheme=\"verlet\""],
+    "kgc_mdbc_hydrostatic_verlet": BIESEL + ["physics.kernel_correction=true", "boundary.kind=\"mdbc\"",
+                                             "boundary.density=\"hydrostatic\"", "integrator.scheme=\"verlet\""],
     "riemann": BIESEL + ["physics.riemann=true"],
     # the seed paper's question on the best scheme: its cubic spline at Test 1's dx/h = 0.7213 and
     # Test 2's 1.0377, with and without the kernel gradient correction
