@@ -17,6 +17,9 @@ finished run is reused. What each measures:
   and without active absorption at the paddle: the height at the wall over time.
 - damping_zone: the same wave in front of a damping zone: its reflection coefficient from three
   gauges (Mansard & Funke 1980).
+- paddle_open, paddle_closed: that wave generated with active absorption, in front of the damping
+  zone and in the same flume closed by a wall: the paddle's own reflection coefficient from three
+  gauges in front of it, the difference of the two runs (paddle_closed's docstring).
 """
 
 from __future__ import annotations
@@ -42,10 +45,14 @@ FLAT_PART_GAUGES = [round(2.0 + 0.5 * k, 2) for k in range(21)]  # 2 to 12 m, be
 SECOND_ORDER = ["particles.dx=0.03", "particles.h=0.05", "run.t_end=26.0", "gauges.profile_spacing=0",
                 f"gauges.elevation_x={FLAT_PART_GAUGES}", "gauges.velocity_x=[]", *QUIET]
 # 10 m of 0.7 m deep water at dx = 0.04 m, the last 4 m a damping zone
-SHORT_DEEP = ["geometry.length=10.0", "geometry.bottom_x=[0.0]", "geometry.bottom_z=[0.0]",
-              "particles.dx=0.04", "particles.h=0.066667", "damping.x_start=6.0", "damping.x_end=10.0",
-              "damping.strength=10.0", "gauges.elevation_sections=[]", "gauges.velocity_sections=[]",
-              "gauges.profile_spacing=0", *QUIET]
+SHORT_FLAT = ["geometry.length=10.0", "geometry.bottom_x=[0.0]", "geometry.bottom_z=[0.0]",
+              "particles.dx=0.04", "particles.h=0.066667", "gauges.elevation_sections=[]",
+              "gauges.velocity_sections=[]", "gauges.profile_spacing=0", *QUIET]
+SHORT_DEEP = [*SHORT_FLAT, "damping.x_start=6.0", "damping.x_end=10.0", "damping.strength=10.0"]
+# the damping-zone check's wave, generated with active absorption, three gauges in front of the paddle
+ABSORBED_WAVE = ["geometry.water_depth=0.5", "wavemaker.height=0.05", "wavemaker.period=1.5", "wavemaker.stroke=0",
+                 "wavemaker.ramp_periods=2", "wavemaker.absorption=true", "gauges.elevation_x=[1.0, 1.35, 1.8]",
+                 "run.t_end=28.0"]
 CLOSED = ["geometry.length=2.4", "geometry.height=0.8", "geometry.water_depth=0.4", "geometry.bottom_x=[0.0]",
           "geometry.bottom_z=[0.0]", "particles.dx=0.04", "particles.h=0.066667", "wavemaker.kind=\"piston\"",
           "wavemaker.height=0.045", "wavemaker.period=1.4", "wavemaker.ramp_periods=1.0", "gauges.sample_rate=50",
@@ -59,6 +66,8 @@ CHECKS = {
     "irregular": ("run/jonswap_flume.toml", [*SHORT_DEEP, "gauges.elevation_x=[2.0]", "run.t_end=168.0"]),
     "closed": ("run/depadova_test1_recommended.toml", [*CLOSED, "wavemaker.absorption=false"]),
     "closed_absorbing": ("run/depadova_test1_recommended.toml", [*CLOSED, "wavemaker.absorption=true"]),
+    "paddle_open": ("run/depadova_test1_recommended.toml", [*SHORT_DEEP, *ABSORBED_WAVE]),
+    "paddle_closed": ("run/depadova_test1_recommended.toml", [*SHORT_FLAT, *ABSORBED_WAVE]),
     "damping_zone": ("run/depadova_test1_recommended.toml", [*SHORT_DEEP, "geometry.water_depth=0.5",
                                                             "wavemaker.height=0.05", "wavemaker.period=1.5",
                                                             "wavemaker.stroke=0", "wavemaker.ramp_periods=2",
@@ -136,7 +145,38 @@ def damping_zone(run_dir: Path) -> dict:
             "band_hz": result["band"], "notes": result["notes"]}
 
 
-ANALYSES = {"second_order_1": second_order, "second_order_2": second_order, "irregular": irregular,
+def _incident_and_reflected(run, window):
+    """Complex amplitudes (towards +x, towards the paddle) of the wave frequency at the run's three
+    gauges over window: each gauge's first harmonic, then a = A exp(-ikx) + R exp(ikx) in least squares."""
+    names = [g["name"] for g in run.elevation]
+    x = np.array([g["x_m"] for g in run.elevation])
+    first = np.array([harmonics.harmonic_amplitudes(run.time, run.eta(n), run.period, *window, orders=(1,))[0]
+                      for n in names])
+    k = wavenumber(run.period, run.case.geometry.water_depth)
+    away, towards, _ = reflection.two_wave_least_squares(x, first[:, None], k, -k)
+    return complex(away[0]), complex(towards[0])
+
+
+def paddle_closed(run_dir: Path) -> dict:
+    """The absorbing paddle's own reflection coefficient, from the closed flume and the open one
+    (paddle_open, the same paddle and wave in front of a damping zone) over the same window. In both
+    runs the wave leaving the paddle is the generated wave plus the paddle's reflection of the wave
+    arriving at it, so the difference between the runs leaves the reflection alone:
+    K = |A_closed - A_open| / |R_closed - R_open|, A leaving and R arriving, at the wave frequency.
+    The window is the last six periods, after the wall's reflection reaches the gauges (some 16 s)."""
+    closed_run = analysis.load_run(run_dir)
+    open_run = analysis.load_run(run_dir.parent / "paddle_open")
+    end = min(closed_run.record[1], open_run.record[1])
+    window = (end - 6 * closed_run.period, end)
+    closed_away, closed_towards = _incident_and_reflected(closed_run, window)
+    open_away, open_towards = _incident_and_reflected(open_run, window)
+    return {"window_s": window, "leaving_open": abs(open_away), "arriving_open": abs(open_towards),
+            "leaving_closed": abs(closed_away), "arriving_closed": abs(closed_towards),
+            "paddle_kr": abs(closed_away - open_away) / abs(closed_towards - open_towards),
+            "wall_kr_seen_at_gauges": abs(closed_towards) / abs(closed_away)}
+
+
+ANALYSES = {"paddle_open": lambda run_dir: {}, "paddle_closed": paddle_closed,"second_order_1": second_order, "second_order_2": second_order, "irregular": irregular,
             "closed": closed, "closed_absorbing": closed, "damping_zone": damping_zone}
 
 
