@@ -196,7 +196,11 @@ def main(argv=None) -> None:
         wall = json.loads((run_dir / "summary.json").read_text())["wall_time_s"]
         print(f"{name} ({wall:.0f} s on {args.ranks} ranks): {json.dumps(results[name], default=float)[:600]}",
               flush=True)
-    (out / "wave_checks.json").write_text(json.dumps(results, indent=1, default=float))
+    # merged into the checks run before, so that running them one --only at a time builds one file
+    previous = out / "wave_checks.json"
+    merged = json.loads(previous.read_text()) if previous.is_file() else {}
+    merged.update(results)
+    previous.write_text(json.dumps(merged, indent=1, default=float))
 
 
 if __name__ == "__main__":
