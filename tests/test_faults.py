@@ -175,6 +175,27 @@ def test_particles_thrown_out_are_removed_and_counted(case_file, uninterrupted, 
     assert "left the domain by step 4" in line and "more than run.max_lost_fraction" in line
 
 
+@pytest.mark.timeout(200)
+def test_a_fluid_particle_out_of_the_density_band_is_removed_when_asked(case_file, uninterrupted, tmp_path):
+    """physics.out_of_band = "remove" (DualSPHysics' RhopOut): the particle goes, is counted, and
+    the run goes on to the end; its mass leaves with it. Under the default it stops the run."""
+    out = tmp_path / "removed"
+    proc = _run([case_file, "--out", out, "--quiet", "--set", "physics.out_of_band=\"remove\""],
+                env={"MPISPH_TEST_FAULT": "fluid_density:1:3"})
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["fluid_particles_removed"] == 1
+    whole = json.loads((uninterrupted / "summary.json").read_text())
+    assert summary["simulated_time_s"] == pytest.approx(whole["simulated_time_s"], abs=1e-3)
+    assert summary["mass_end_kg_per_m"] == pytest.approx(summary["mass_start_kg_per_m"] - 1000.0 * 0.02 ** 2)
+    _, fields = _final_state(out)
+    assert int(np.sum(fields["kind"] == 0)) == summary["particles"]["fluid"] - 1
+    assert fields["rho"].min() > 0.7 * 1000.0
+    proc = _run([case_file, "--out", tmp_path / "stopped", "--quiet"], env={"MPISPH_TEST_FAULT": "fluid_density:1:3"})
+    assert proc.returncode == EXIT_RUNTIME, proc.stdout + proc.stderr
+    assert "a density left rho0 * (1 +- 0.3) on rank 1 at step 3" in proc.stderr
+
+
 @pytest.mark.timeout(300)
 @pytest.mark.parametrize("rank", [0, 1])
 def test_sigterm_on_one_rank_checkpoints_and_restarts(case_file, uninterrupted, tmp_path, rank):

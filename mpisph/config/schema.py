@@ -98,6 +98,10 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                high=100000),
         "density_band": _k(float, 0.3, "", "Stop the run if a density leaves rho0*(1 +- band).", low=0.0,
                            low_open=True, high=10.0),
+        "out_of_band": _k(str, "stop", "", "A fluid particle whose density leaves the band stops the run "
+                          "(stop), or is removed and counted against run.max_lost_fraction (remove: "
+                          "DualSPHysics' RhopOut); a boundary particle always stops it.",
+                          choices=("stop", "remove")),
         "riemann": _k(bool, False, "", "Between fluid particles, the Riemann-solver WCSPH of Zhang, Hu "
                       "& Adams (2017) with its low-dissipation limiter instead of the artificial viscosity: "
                       "the pair's pressure is the intermediate pressure P* of a linearised Riemann problem "

@@ -17,7 +17,7 @@ import numba as nb
 import numpy as np
 
 from ..errors import RunError
-from ..state import count_by_kind
+from ..state import FLUID, count_by_kind
 
 FINITE, NOT_FINITE, DENSITY_OUT_OF_BAND = 0, 1, 2
 
@@ -34,6 +34,11 @@ def state_is_bad(n, x, z, u, w, rho, rho_low, rho_high):
         if rho[i] < rho_low or rho[i] > rho_high:
             return DENSITY_OUT_OF_BAND
     return FINITE
+
+
+def out_of_band_fluid(kind, rho, rho_low, rho_high) -> np.ndarray:
+    """Mask of the fluid particles whose (finite) density lies outside [rho_low, rho_high]."""
+    return (kind == FLUID) & ((rho < rho_low) | (rho > rho_high))
 
 
 class StopFlag:
@@ -105,12 +110,23 @@ class Health:
         self.signal_seen = 0  # set by check from every rank's stop flag
         self.last_good = None  # (fields, checkpoint state) of the last step that passed
 
+    def _density_limits(self):
+        band = self.sim.case.physics.density_band
+        return self.sim.rho0 * (1 - band), self.sim.rho0 * (1 + band)
+
     def _status(self) -> int:
         f = self.sim.fields
-        band = self.sim.case.physics.density_band
-        rho0 = self.sim.rho0
-        return state_is_bad(f["x"].size, f["x"], f["z"], f["u"], f["w"], f["rho"], rho0 * (1 - band),
-                            rho0 * (1 + band))
+        return state_is_bad(f["x"].size, f["x"], f["z"], f["u"], f["w"], f["rho"], *self._density_limits())
+
+    def _remove_out_of_band(self) -> None:
+        """physics.out_of_band = "remove": drop the fluid particles whose density left the band, as
+        DualSPHysics excludes them (RhopOut), counted with those that left the domain."""
+        sim = self.sim
+        f = sim.fields
+        out = out_of_band_fluid(f["kind"], f["rho"], *self._density_limits())
+        if out.any():
+            sim.removed_here += int(out.sum())
+            sim.fields = {k: v[~out] for k, v in f.items()}
 
     def check(self) -> None:
         """Stop every rank together on a bad state anywhere (RunError), a particle count that does
@@ -122,6 +138,8 @@ class Health:
         gives nonsense such as a ZeroDivisionError, not a clean stop. What passes is kept as the
         state a failure later on checkpoints."""
         sim = self.sim
+        if sim.case.physics.out_of_band == "remove":
+            self._remove_out_of_band()
         f = sim.fields
         rows = sim.decomp.gather_all([self._status(), float(self.stop.signum)] + count_by_kind(f["kind"]) +
                                      [sim.removed_here])
@@ -141,8 +159,10 @@ class Health:
                            f"{total[:3].astype(int).tolist()} by kind, expected {expected.tolist()}; "
                            f"this is a bug in mpisph, please report it")
         if sim.removed > sim.case.run.max_lost_fraction * sim.initial_counts[0]:
+            lost = "left the domain or the density band" if sim.case.physics.out_of_band == "remove" else \
+                "left the domain"
             raise RunError(f"{sim.removed} fluid particles ({100 * sim.removed / sim.initial_counts[0]:.2f}%)"
-                           f" left the domain by step {sim.step_count}, t = {sim.t:.4f} s, more than "
+                           f" {lost} by step {sim.step_count}, t = {sim.t:.4f} s, more than "
                            f"run.max_lost_fraction; the flow is escaping: raise the walls or check the case")
         # a signal stops the run before the next step, once this step's gauges and output are out
         self.signal_seen = int(rows[:, 1].max())

@@ -103,7 +103,7 @@ class Simulation:
         self.initial_mass = float(particles["mass"].sum())
         self.t = 0.0
         self.step_count = 0
-        self.removed = 0  # fluid particles that left the domain, on every rank
+        self.removed = 0  # fluid particles that left the domain (or the density band), on every rank
         self.removed_here = 0  # of those, the ones counted on this rank
         self.pairs = 0
         self.largest_shift = 0.0  # the largest particle-shifting displacement so far, m

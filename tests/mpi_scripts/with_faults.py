@@ -17,7 +17,7 @@ from mpisph.io import hdf5
 from mpisph.solver import simulation
 from mpisph.state import FLUID
 
-KINDS = ("exception", "nan", "density", "escape", "sigterm", "sigkill", "hang", "sigkill_in_write")
+KINDS = ("exception", "nan", "density", "fluid_density", "escape", "sigterm", "sigkill", "hang", "sigkill_in_write")
 
 
 def parse(spec: str):
@@ -38,6 +38,8 @@ def step_fault(kind: str, rank: int, step: int):
             f["rho"][0] = np.nan
         elif kind == "density" and f["rho"].size:  # one density just outside physics.density_band
             f["rho"][0] = sim.rho0 * (1.0 + 1.5 * sim.case.physics.density_band)
+        elif kind == "fluid_density":  # this rank's first fluid particle pulled to 0.5 rho0
+            f["rho"][np.flatnonzero(f["kind"] == FLUID)[0]] = 0.5 * sim.rho0
         elif kind == "escape":  # this rank's fluid thrown past the end wall, out of the domain
             f["x"][f["kind"] == FLUID] = sim.domain.x_max + 1.0
         elif kind == "sigterm":
