@@ -207,6 +207,25 @@ def test_levers_conserve_momentum_and_conserve_or_dissipate_energy(lever):
         assert rate < -1e-3 * scale
 
 
+def test_correction_of_the_momentum_alone_leaves_the_plain_density_rate():
+    """kernel_correction_continuity = false: the continuity equation is the uncorrected one (the density
+    rate of the particles' kernel sum), to rounding, while the forces are the corrected ones and still
+    cancel in pairs (1e-13, as above)."""
+    x, z, u, w, rho, mass, dx = _cloud(0.2)
+    h = 1.3 * dx
+    plain = _rates(x, z, u, w, rho, mass, _params(h, dx=dx))
+    both = _rates(x, z, u, w, rho, mass, _params(h, dx=dx, kernel_correction=True))
+    momentum_only = _rates(x, z, u, w, rho, mass, _params(h, dx=dx, kernel_correction=True,
+                                                          corrected_continuity=False))
+    scale = np.abs(plain.drho).max()
+    assert np.abs(momentum_only.drho - plain.drho).max() <= 1e-12 * scale
+    assert np.abs(both.drho - plain.drho).max() > 1e-3 * scale  # the correction does act on this cloud
+    np.testing.assert_array_equal(momentum_only.ax, both.ax)
+    np.testing.assert_array_equal(momentum_only.az, both.az)
+    force = mass[:, None] * np.stack([momentum_only.ax, momentum_only.az], axis=1)
+    assert np.all(np.abs(force.sum(axis=0)) <= 1e-13 * np.abs(force).sum())
+
+
 # -- laminar viscosity and the SPS stress on a lattice ------------------------------------------------
 
 NU0 = 1e-6

@@ -106,6 +106,9 @@ VARIANTS.update({
     # the same with Verlet steps, at half the cost, for full-resolution runs
     "biesel_verlet": BIESEL + ["integrator.scheme=\"verlet\""],
     "kgc_verlet": BIESEL + ["physics.kernel_correction=true", "integrator.scheme=\"verlet\""],
+    # the correction in the momentum equation alone (the corrected continuity packs the water down)
+    "kgc_momentum_verlet": BIESEL + ["physics.kernel_correction=true",
+                                     "physics.kernel_correction_continuity=false", "integrator.scheme=\"verlet\""],
     # Test 2's h (run/depadova_test2_recommended.toml) with and without the correction
     "biesel_verlet_dx_h_1.0377": BIESEL + ["integrator.scheme=\"verlet\"", "particles.h_over_dx=0.9637"],
     "kgc_verlet_dx_h_1.0377": BIESEL + ["physics.kernel_correction=true", "integrator.scheme=\"verlet\"",

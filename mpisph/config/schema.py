@@ -125,6 +125,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "kernel_correction": _k(bool, False, "", "Bonet & Lok's (1999) kernel gradient correction in the "
                                 "fluid's continuity equation and pressure and dissipation terms "
                                 "(docs/schemes.md)."),
+        "kernel_correction_continuity": _k(bool, True, "", "With kernel_correction: the corrected gradient "
+                                           "in the continuity equation too (true), or in the momentum "
+                                           "equation alone (false; docs/schemes.md)."),
     },
     "boundary": {
         "kind": _k(str, "dbc", "", "Wall, bed and paddle treatment: the paper's dynamic boundary particles "

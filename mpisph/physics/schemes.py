@@ -20,7 +20,11 @@
   too conserved momentum but not energy, and a still tank with the recommended flume's kernel blew
   up within 0.4 s. With a boundary b L_a stands for L_b (the wall particle receives no force, and its
   matrix, its support cut by the wall's far side, says nothing of the fluid). The laminar, SPS and
-  delta-SPH terms keep the plain gradient; boundary particles' continuity is DBC's, plain.
+  delta-SPH terms keep the plain gradient; boundary particles' continuity is DBC's, plain. With
+  kernel_correction_continuity = false the fluid's continuity keeps the plain gradient too, and the
+  correction acts on the momentum equation alone: the density rate is then that of the particles'
+  kernel sum, as without the correction (docs/propagation.md: with the corrected continuity the
+  flume's water column packs down near the bed over a wave train while its density stays put).
 
 A lever that is off is absent from the compiled loop, not multiplied by zero: its argument is None and
 Numba prunes the branch, so each combination of levers is its own loop, compiled when first used.
@@ -82,7 +86,7 @@ def scheme_rates_of_slice(first, last, n_owned, prepared, params, shifting, out,
     coefficients = (h, 1.0 / h, (1.0 / h) ** 4, (params.support * h) ** 2, 0.01 * h * h, alpha_fluid,
                     alpha_boundary, 2.0 * params.delta * h * params.c0,
                     params.rho0 * params.gravity / (params.c0 * params.c0), params.kinematic_viscosity,
-                    params.kinematic_viscosity * factor)
+                    params.kinematic_viscosity * factor, params.corrected_continuity)
     return slice_sums(scheme_fluid_sums, coefficients, first, last, n_owned, prepared, params, shifting, out,
                       riemann, stress, correction)
 
@@ -93,7 +97,7 @@ def scheme_fluid_sums(kernel_g, j0, j1, a, s, coefficients, riemann, stress, cor
     continuity, momentum and largest |mu| over candidates j0 .. j1 - 1. Branches on a lever being None
     are decided when Numba compiles, so the loop holds no branch."""
     (h, inv_h, inv_h4, support2, eta2, alpha_fluid, alpha_boundary, diffusion, hydrostatic_gradient,
-     viscosity_fluid, viscosity_boundary) = coefficients
+     viscosity_fluid, viscosity_boundary, corrected_continuity) = coefficients
     xa = s.x[a]
     za = s.z[a]
     ua = s.u[a]
@@ -157,7 +161,10 @@ def scheme_fluid_sums(kernel_g, j0, j1, a, s, coefficients, riemann, stress, cor
             half = 0.5 * dissipation
             ax -= massb * ((own + half) * gax + (other + half) * gbx)
             az -= massb * ((own + half) * gaz + (other + half) * gbz)
-        continuity = massb * (vx * gax + vz * gaz)
+        if corrected_continuity:
+            continuity = massb * (vx * gax + vz * gaz)
+        else:
+            continuity = massb * (vx * (g * rx) + vz * (g * rz))
         if riemann is not None:
             e_dot_grad = -(rx * gax + rz * gaz) * inv_r  # e_ab . grad, e_ab = -r_ab / |r_ab| from a to b
             pressure_jump = pa - prb * rhob * rhob

@@ -76,7 +76,7 @@ class Simulation:
                                               case.boundary.kind == "dbc", ph.riemann, ph.riemann_limiter,
                                               ph.viscosity == "laminar_sps", ph.kinematic_viscosity,
                                               ph.sps_smagorinsky, ph.sps_blin, case.particles.dx,
-                                              ph.kernel_correction)
+                                              ph.kernel_correction, ph.kernel_correction_continuity)
         self.integrator = make_integrator(case)
         self.wavemaker = make_wavemaker(case)
         self.absorber = self.wavemaker if isinstance(self.wavemaker, ActiveAbsorber) else None
