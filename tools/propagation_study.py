@@ -223,7 +223,7 @@ def summarise(name, run_dir: Path, window=None) -> dict:
 
 
 def _gauge_figures(row, run_dir, window, case, x, height, toe, sections):
-    """sigma and skewness at the elevation gauges, and the height gained from section 76 to 55
+    """sigma, skewness and mean level at the elevation gauges, and the height gained from section 76 to 55
     against linear shoaling of section 76's height (analysis.linear_shoaling_height)."""
     from mpisph import analysis
 
@@ -236,6 +236,7 @@ def _gauge_figures(row, run_dir, window, case, x, height, toe, sections):
             label = s["name"].removeprefix("section ")
             row[f"sigma_{label}_m"] = s["std"]
             row[f"skewness_{label}"] = s["skewness"]
+            row[f"mean_level_{label}_m"] = s["mean"]
     h76, h55 = row.get("H_section_76_m"), row.get("H_section_55_m")
     if h76 and h55 and math.isfinite(h76) and math.isfinite(h55):
         linear = analysis.linear_shoaling_height(case, np.array([sections["55"]]), sections["76"], h76)[0]
@@ -247,7 +248,8 @@ def write_outputs(rows, run_dirs, out: Path, window=None):
     gauges = [f"{kind}_{n}" for n in ("76", "55", "49", "47", "45") for kind in ("sigma", "skewness")]
     keys = ["variant", "decay_per_m", "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
             "gain_76_55", "linear_gain_76_55", "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max",
-            *[f"{g}_m" if g.startswith("sigma") else g for g in gauges], "steps", "wall_s", "removed",
+            *[f"{g}_m" if g.startswith("sigma") else g for g in gauges], "mean_level_76_m", "mean_level_55_m",
+            "steps", "wall_s", "removed",
             "below_bed", "stable"]
     with open(out / "propagation.csv", "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=keys)
