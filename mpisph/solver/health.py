@@ -136,7 +136,8 @@ class Health:
         It runs at the end of every step (and once before the first), so the state the next pair
         sums see has passed it: the kernels are compiled assuming no NaN (fastmath), so a NaN in them
         gives nonsense such as a ZeroDivisionError, not a clean stop. What passes is kept as the
-        state a failure later on checkpoints."""
+        state a failure later on checkpoints. With physics.out_of_band = "remove" the fluid
+        particles out of the density band are removed first, so only a boundary particle's stops."""
         sim = self.sim
         if sim.case.physics.out_of_band == "remove":
             self._remove_out_of_band()
