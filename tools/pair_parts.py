@@ -29,7 +29,8 @@ def mean_ms(call, repeats):
 
 
 def candidates_per_particle(sorted_z, sorted_x, column_start, grid, support, own_reach, widen):
-    """Mean candidates a particle visits in the three columns around its own."""
+    """Mean candidates a particle would visit in the three columns around its own: within the support
+    of its height (or its own reach in a side column), optionally widened as neighbours._widened does."""
     from mpisph.physics.neighbours import WINDOW_MULTIPLE
 
     total = 0
@@ -88,7 +89,10 @@ def main(argv=None):
     }
     for name, call in parts.items():
         print(f"{name:>15}: {mean_ms(call, args.repeats):8.2f} ms")
-    for label, own_reach, widen in (("windows as they are", False, True), ("without the widening", False, False),
+    ranges = neighbours.candidate_ranges(s.z, column_start, reach)
+    as_they_are = (ranges[:, :, 1] - ranges[:, :, 0]).sum(axis=1).mean()
+    print(f"candidates a particle, windows as they are: {as_they_are:.2f}")
+    for label, own_reach, widen in (("without the widening", False, False),
                                     ("reach per particle, widened", True, True),
                                     ("reach per particle, exact", True, False)):
         count = candidates_per_particle(s.z, s.x, column_start, grid, support, own_reach, widen)
