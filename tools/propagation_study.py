@@ -9,7 +9,8 @@ variant the table gives the decay rate of the height on the flat part, the wave 
 at the reference point (0.5 m offshore of section 76), at sections 76 and 55, the largest
 height and where it stands (the breaking point when the wave breaks), the cost (steps, wall time)
 and whether the run stayed stable. Writes DIR/propagation.md, DIR/propagation.csv and
-DIR/height_profiles.png (all variants on one plot). A variant that already ran in DIR is reused.
+DIR/height_profiles.png (all variants on one plot). A variant that already ran in DIR, to its end or
+to a failure, is reused (delete its directory and DIR/NAME.log to run it again).
 """
 
 from __future__ import annotations
@@ -145,7 +146,9 @@ def flume_of(case):
 
 def run_variant(name, sets, args, out: Path):
     run_dir = out / name.replace("+", "plus_")
-    if (run_dir / "summary.json").is_file():
+    # a variant that ran, to its end or to a failure (its log is written when the run is over), is
+    # reused: delete its directory and log to run it again
+    if (run_dir / "summary.json").is_file() or (out / f"{run_dir.name}.log").is_file():
         return run_dir
     dx = args.dx
     explicit_h = [s for s in sets if s.startswith("particles.h_over_dx=")]
