@@ -36,11 +36,6 @@ def state_is_bad(n, x, z, u, w, rho, rho_low, rho_high):
     return FINITE
 
 
-def out_of_band_fluid(kind, rho, rho_low, rho_high) -> np.ndarray:
-    """Mask of the fluid particles whose (finite) density lies outside [rho_low, rho_high]."""
-    return (kind == FLUID) & ((rho < rho_low) | (rho > rho_high))
-
-
 class StopFlag:
     """Set by SIGINT/SIGTERM; read once a step through the global reduction."""
 
@@ -121,12 +116,9 @@ class Health:
     def _remove_out_of_band(self) -> None:
         """physics.out_of_band = "remove": drop the fluid particles whose density left the band, as
         DualSPHysics excludes them (RhopOut), counted with those that left the domain."""
-        sim = self.sim
-        f = sim.fields
-        out = out_of_band_fluid(f["kind"], f["rho"], *self._density_limits())
-        if out.any():
-            sim.removed_here += int(out.sum())
-            sim.fields = {k: v[~out] for k, v in f.items()}
+        f = self.sim.fields
+        low, high = self._density_limits()
+        self.sim.remove_fluid((f["kind"] == FLUID) & ((f["rho"] < low) | (f["rho"] > high)))
 
     def check(self) -> None:
         """Stop every rank together on a bad state anywhere (RunError), a particle count that does

@@ -234,11 +234,14 @@ class Simulation:
     def _remove_escaped(self):
         f = self.fields
         d = self.domain
-        out = (f["kind"] == FLUID) & ((f["x"] < d.x_min) | (f["x"] > d.x_max) | (f["z"] < d.z_min)
-                                      | (f["z"] > d.z_max))
+        self.remove_fluid((f["kind"] == FLUID) & ((f["x"] < d.x_min) | (f["x"] > d.x_max) | (f["z"] < d.z_min)
+                                                  | (f["z"] > d.z_max)))
+
+    def remove_fluid(self, out):
+        """Drop the particles of the mask `out` (fluid ones) from this rank and count them as lost."""
         if out.any():
             self.removed_here += int(out.sum())
-            self.fields = {k: v[~out] for k, v in f.items()}
+            self.fields = {k: v[~out] for k, v in self.fields.items()}
 
     def balance(self):
         """Check the load balance and move the strip edges if it is off by more than the threshold."""
