@@ -360,6 +360,56 @@ def test_harmonic_analysis_of_a_run(tmp_path):
         analysis.harmonic_analysis(beach, ["section 76", "section 55"])
 
 
+def decaying_partial_standing_wave(a1, delta, k_ratio, reflected, bound=0.0, free=0.0, period=2.0):
+    """An incident wave of amplitude a1 at x = 0 damping at delta (1/m) with k = k_ratio k_linear,
+    the complex reflected amplitude `reflected` at x = 0 damping as it travels back, and optionally
+    the beating second harmonic of second_harmonic_wave."""
+    omega = 2 * math.pi / period
+    k = k_ratio * wavenumber(period, DEPTH)
+    second = second_harmonic_wave(0.0, bound, free, period)
+
+    def eta(x, t):
+        phase = (1j * k + delta) * x
+        amplitude = a1 * np.exp(-phase) + reflected * np.exp(phase)
+        return np.real(amplitude * np.exp(1j * omega * t)) + second(x, t)
+
+    return eta
+
+
+def test_flat_part_decay_separates_the_decay_from_the_reflection():
+    """decay.py on exact complex amplitudes: delta = 0.004 1/m, k 1% above linear theory, 5% reflected.
+    The grid, refined twice, resolves delta to 1e-5 1/m and k to 1e-4 of itself; a wave the model
+    cannot describe (delta outside the grid) is refused."""
+    x = np.arange(1.0, 10.01, 0.25)
+    k_linear = wavenumber(2.0, DEPTH)
+    delta, k = 0.004, 1.01 * k_linear
+    reflected = 0.05 * 0.055 * np.exp(0.7j)
+    a = 0.055 * np.exp(-(1j * k + delta) * x) + reflected * np.exp((1j * k + delta) * x)
+    fit = analysis.fit_incident_and_reflected(x, a, k_linear)
+    assert fit["decay_per_m"] == pytest.approx(delta, abs=1e-5)
+    assert fit["k"] == pytest.approx(k, rel=1e-4)
+    assert fit["reflection_ratio"] == pytest.approx(0.05 * np.exp(2 * delta * x[0]), rel=1e-3)
+    with pytest.raises(CaseError, match="finds no decay"):
+        analysis.fit_incident_and_reflected(x, 0.055 * np.exp(-(1j * k + 0.5) * x), k_linear)
+
+
+def test_flat_part_decay_of_a_run_ignores_the_second_harmonic(tmp_path):
+    """The same wave, with a free second harmonic beating against its bound one, in a run's profile:
+    the first harmonic over whole periods carries none of it (tolerances as above, widened to 5e-5
+    1/m for the six written digits and the sampling jitter), where a straight line through the log of
+    the crest-to-trough heights misses the decay by more than 0.001 1/m."""
+    case = make_case(length=12.0, bottom=FLAT, sections=(90.0,), profile=0.25, t_end=30.0)
+    wave = decaying_partial_standing_wave(0.055, 0.004, 1.01, 0.0025 * np.exp(0.7j), bound=0.006, free=0.004)
+    run = analysis.load_run(write_run(tmp_path / "run", case, wave))
+    fit = analysis.flat_part_decay(run, 1.0, 10.0, (20.0, 28.0))
+    assert fit["decay_per_m"] == pytest.approx(0.004, abs=5e-5)
+    assert fit["k"] / fit["k_linear"] == pytest.approx(1.01, rel=1e-4)
+    assert fit["window"] == pytest.approx((20.0, 28.0))
+    x, height, _ = analysis.height_profile(run, window=(20.0, 28.0))
+    flat = (x >= 1.0) & (x <= 10.0)
+    assert abs(-np.polyfit(x[flat], np.log(height[flat]), 1)[0] - 0.004) > 1e-3
+
+
 # -- the command ---------------------------------------------------------------------------------
 REFLECTION_GAUGES = ("section 90", "section 89.25", "section 88.2")
 

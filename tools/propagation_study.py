@@ -5,7 +5,9 @@
 
 Each variant is the paper-stated Test 1 case (run/depadova_test1.toml) with the overrides listed in
 VARIANTS; h follows dx at the paper's dx/h = 0.7213 unless the variant sets h_over_dx. For each
-variant the table gives the decay rate of the height on the flat part, the wave height
+variant the table gives the decay rate of the height on the flat part (a line through the log of
+the crest-to-trough heights, and the first harmonic's with the reflected wave fitted beside it,
+mpisph/analysis/decay.py), the wave height
 at the reference point (0.5 m offshore of section 76), at sections 76 and 55, the largest
 height and where it stands (the breaking point when the wave breaks), the cost (steps, wall time)
 and whether the run stayed stable. Writes DIR/propagation.md, DIR/propagation.csv and
@@ -118,12 +120,25 @@ VARIANTS.update({
                                              "boundary.density=\"hydrostatic\"", "integrator.scheme=\"verlet\""],
     "riemann": BIESEL + ["physics.riemann=true"],
     # the seed paper's question on the best scheme: its cubic spline at Test 1's dx/h = 0.7213 and
-    # Test 2's 1.0377, with and without the kernel gradient correction
+    # Test 2's 1.0377, with and without the kernel gradient correction (in both equations or in the
+    # momentum equation alone)
     "cubic_verlet": CUBIC_VERLET,
     "cubic_verlet_dx_h_1.0377": CUBIC_VERLET + ["particles.h_over_dx=0.9637"],
     "kgc_cubic_verlet": CUBIC_VERLET + ["physics.kernel_correction=true"],
     "kgc_cubic_verlet_dx_h_1.0377": CUBIC_VERLET + ["physics.kernel_correction=true",
                                                     "particles.h_over_dx=0.9637"],
+    "kgc_momentum_cubic_verlet": CUBIC_VERLET + ["physics.kernel_correction=true",
+                                                 "physics.kernel_correction_continuity=false"],
+    "kgc_momentum_cubic_verlet_dx_h_1.0377": CUBIC_VERLET + ["physics.kernel_correction=true",
+                                                             "physics.kernel_correction_continuity=false",
+                                                             "particles.h_over_dx=0.9637"],
+    "kgc_momentum_verlet_dx_h_1.0377": BIESEL + ["physics.kernel_correction=true",
+                                                 "physics.kernel_correction_continuity=false",
+                                                 "integrator.scheme=\"verlet\"", "particles.h_over_dx=0.9637"],
+    "kgc_momentum_mdbc_hydrostatic_verlet": BIESEL + ["physics.kernel_correction=true",
+                                                      "physics.kernel_correction_continuity=false",
+                                                      "boundary.kind=\"mdbc\"", "boundary.density=\"hydrostatic\"",
+                                                      "integrator.scheme=\"verlet\""],
     "laminar_sps": BIESEL + ["physics.viscosity=\"laminar_sps\""],
 })
 
@@ -207,6 +222,16 @@ def summarise(name, run_dir: Path, window=None) -> dict:
     # exponential decay on the flat part, clear of the paddle's evanescent modes and of the slope
     flat = ok & (x >= DECAY_FROM_X) & (x <= reference_x) & (height > 0)
     row["decay_per_m"] = float(-np.polyfit(x[flat], np.log(height[flat]), 1)[0])
+    # the first harmonic's decay with the beach's reflection fitted beside it (mpisph/analysis/decay.py)
+    try:
+        from mpisph.analysis import flat_part_decay
+
+        fit = flat_part_decay(run_dir, DECAY_FROM_X, reference_x, comparison_window(run_dir, window))
+        row["decay_first_harmonic_per_m"] = fit["decay_per_m"]
+        row["k_over_linear"] = fit["k"] / fit["k_linear"]
+        row["flat_reflection"] = fit["reflection_ratio"]
+    except Exception:  # noqa: BLE001 - an unsteady or dry flat part leaves the columns empty
+        pass
     for s, xs in sections.items():
         row[f"H_section_{s}_m"] = float(np.interp(xs, x[ok], height[ok])) if x[ok].max() >= xs else float("nan")
     beyond = ok & (x > toe)
@@ -249,7 +274,8 @@ def _gauge_figures(row, run_dir, window, case, x, height, toe, sections):
 
 def write_outputs(rows, run_dirs, out: Path, window=None):
     gauges = [f"{kind}_{n}" for n in ("76", "55", "49", "47", "45") for kind in ("sigma", "skewness")]
-    keys = ["variant", "decay_per_m", "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
+    keys = ["variant", "decay_per_m", "decay_first_harmonic_per_m", "k_over_linear", "flat_reflection",
+            "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
             "gain_76_55", "linear_gain_76_55", "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max",
             *[f"{g}_m" if g.startswith("sigma") else g for g in gauges], "mean_level_76_m", "mean_level_55_m",
             "steps", "wall_s", "removed",
@@ -259,11 +285,12 @@ def write_outputs(rows, run_dirs, out: Path, window=None):
         writer.writeheader()
         for r in rows:
             writer.writerow({k: r.get(k, "") for k in keys})
-    lines = ["| variant | decay 1-10 m (1/m) | H ref (m) | H s76 (m) | H s55 (m) | H s49 (m) | H max on slope (m) | at section | "
-             "steps | wall (s) | removed | stable |", "|" + " --- |" * 12]
+    lines = ["| variant | decay 1-10 m (1/m) | first harmonic's decay (1/m) | H ref (m) | H s76 (m) | H s55 (m) | H s49 (m) | H max on slope (m) | at section | "
+             "steps | wall (s) | removed | stable |", "|" + " --- |" * 13]
     f = lambda v, d=3: (f"{v:.{d}f}" if isinstance(v, float) else str(v)) if v != "" else ""  # noqa: E731
     for r in rows:
-        lines.append("| " + " | ".join([r["variant"], f(r.get("decay_per_m", ""), 4), f(r.get("H_reference_m", "")), f(r.get("H_section_76_m", "")),
+        lines.append("| " + " | ".join([r["variant"], f(r.get("decay_per_m", ""), 4),
+                                        f(r.get("decay_first_harmonic_per_m", ""), 4), f(r.get("H_reference_m", "")), f(r.get("H_section_76_m", "")),
                                         f(r.get("H_section_55_m", "")), f(r.get("H_section_49_m", "")),
                                         f(r.get("H_max_on_slope_m", "")), f(r.get("section_of_H_max", ""), 1),
                                         str(r.get("steps", "")), f(r.get("wall_s", ""), 0),

@@ -6,6 +6,7 @@ docs/wave-analysis.md).
     python -m mpisph.analysis RUN_DIR --reflection G1 G2 G3    incident and reflected spectra, Kr
 """
 
+from .decay import fit_incident_and_reflected, flat_part_decay
 from .harmonics import (
     harmonic_amplitudes,
     harmonic_analysis,
@@ -73,6 +74,8 @@ __all__ = [
     "chi_square_quantile",
     "confidence_interval",
     "empirical_exceedance",
+    "fit_incident_and_reflected",
+    "flat_part_decay",
     "flat_depth",
     "front_arrival_time",
     "gauge_statistics",
