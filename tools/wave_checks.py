@@ -201,6 +201,32 @@ def main(argv=None) -> None:
     merged = json.loads(previous.read_text()) if previous.is_file() else {}
     merged.update(results)
     previous.write_text(json.dumps(merged, indent=1, default=float))
+    if "second_order_1" in merged and "second_order_2" in merged:
+        second_order_figure(merged, out / "second_order.png")
+
+
+def second_order_figure(results: dict, path: Path) -> None:
+    """The second harmonic's amplitude along the flat part under first- and second-order generation,
+    against Stokes' bound amplitude of each run's local first harmonic."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(8, 3.6))
+    for name, colour, label in (("second_order_1", "C0", "first-order paddle"),
+                                ("second_order_2", "C1", "second-order paddle (Madsen)")):
+        r = results[name]
+        x, first = np.array(r["x"]), np.array(r["first"])
+        local_stokes = r["stokes_bound"] * (first / first.mean()) ** 2
+        ax.plot(x, r["second"], "o-", color=colour, ms=3, label=f"{label}: second harmonic")
+        ax.plot(x, local_stokes, "--", color=colour, lw=1, label=f"{label}: Stokes' bound amplitude")
+    ax.set_xlabel("x from the paddle (m)")
+    ax.set_ylabel("amplitude (m)")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
 
 
 if __name__ == "__main__":
