@@ -223,9 +223,9 @@ def test_recommended_settings_carry_the_wave(short_flume_recommended_run):
     where the evanescent modes have died): linear theory loses nothing on a flat bed (the artificial
     viscosity alpha = 0.002 takes under 0.1% over these 3 m), and 5% is the first check's own
     tolerance. Means over the last two periods and the gauges named, so that the beat of the free
-    second harmonic (a few per cent from gauge to gauge) averages out. Measured: 1.1% gained (with
-    delta-SPH instead of the Shepard filter, 1.0%; with alpha = 0.01, 1% lost; the cubic spline at
-    dx/h = 0.7213 with alpha = 0.01: 4.7% lost). Not asserted: the height beside the paddle is 5.0%
+    second harmonic (a few per cent from gauge to gauge) averages out. Measured with the scheme of
+    before the kernel correction: 1.1% gained (with delta-SPH instead of the Shepard filter, 1.0%; with
+    alpha = 0.01, 1% lost; the cubic spline at dx/h = 0.7213 with alpha = 0.01: 4.7% lost). Not asserted: the height beside the paddle is 5.0%
     below Biesel's transfer function at this spacing (1% at the paper's dx in the full run,
     docs/propagation.md), so the first check proper is made at full resolution only."""
     case, sim, sampler = short_flume_recommended_run

@@ -311,10 +311,16 @@ def write_outputs(rows, run_dirs, out: Path, window=None):
         except Exception:  # noqa: BLE001
             continue
         ax.plot(x, height, label=name)
-    reference_x, toe, _ = flume_of(load_case(CASE))
+    from mpisph.analysis import linear_shoaling_height
+
+    case = load_case(CASE)
+    reference_x, toe, _ = flume_of(case)
     ax.axvline(reference_x, color="k", lw=0.6, ls=":")
     ax.axvline(toe, color="0.5", lw=0.6, ls="--")
     ax.axhline(0.11, color="k", lw=0.6)
+    shore = np.linspace(reference_x, case.geometry.length, 400)
+    ax.plot(shore, linear_shoaling_height(case, shore, reference_x, 0.11), color="k", lw=1.0, ls="--",
+            label="linear shoaling of 0.11 m (to McCowan's break)")
     ax.set_xlabel("x from the paddle (m)")
     ax.set_ylabel("wave height (m)")
     ax.legend(fontsize=7, ncol=2)

@@ -100,7 +100,7 @@ def flat_part_decay(run, x_from: float, x_to: float, window) -> dict:
                                                orders=(1,))[0] for c in np.flatnonzero(chosen)])
     if not np.isfinite(amplitudes).all():
         raise CaseError(f"{run.path}: the surface is dry at some profile point between x = {x_from:g} and "
-                        f"{x_to:g} m in {window}; choose points on the flat part")
+                        f"{x_to:g} m over {start:g}-{end:g} s; choose points on the flat part")
     depth = flat_depth(run.case, x[chosen], f"the flat part's decay between x = {x_from:g} and {x_to:g} m")
     k_linear = wavenumber(run.period, depth, run.case.physics.gravity)
     return {**fit_incident_and_reflected(x[chosen], amplitudes, k_linear), "window": (start, end)}
