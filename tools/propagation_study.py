@@ -223,14 +223,15 @@ def summarise(name, run_dir: Path, window=None) -> dict:
     flat = ok & (x >= DECAY_FROM_X) & (x <= reference_x) & (height > 0)
     row["decay_per_m"] = float(-np.polyfit(x[flat], np.log(height[flat]), 1)[0])
     # the first harmonic's decay with the beach's reflection fitted beside it (mpisph/analysis/decay.py)
-    try:
-        from mpisph.analysis import flat_part_decay
+    from mpisph.analysis import flat_part_decay
+    from mpisph.errors import CaseError
 
+    try:
         fit = flat_part_decay(run_dir, DECAY_FROM_X, reference_x, comparison_window(run_dir, window))
         row["decay_first_harmonic_per_m"] = fit["decay_per_m"]
         row["k_over_linear"] = fit["k"] / fit["k_linear"]
         row["flat_reflection"] = fit["reflection_ratio"]
-    except Exception:  # noqa: BLE001 - an unsteady or dry flat part leaves the columns empty
+    except CaseError:  # an unsteady or dry flat part leaves the columns empty
         pass
     for s, xs in sections.items():
         row[f"H_section_{s}_m"] = float(np.interp(xs, x[ok], height[ok])) if x[ok].max() >= xs else float("nan")

@@ -103,7 +103,11 @@ def second_order(run_dir: Path) -> dict:
     depth, period = result["depth"], run.period
     beat = 2.0 * math.pi / (wavenumber(0.5 * period, depth) - 2.0 * wavenumber(period, depth))
     second = result["second"]
+    # Stokes' bound amplitude of each gauge's own first harmonic: the SPH wave damps along the flume
+    local_stokes = np.array([harmonics.stokes_bound_amplitude(a, period, depth) for a in result["first"]])
     return {"x": result["x"].tolist(), "first": result["first"].tolist(), "second": second.tolist(),
+            "local_stokes": local_stokes.tolist(),
+            "second_over_local_stokes": [float((second / local_stokes).min()), float((second / local_stokes).max())],
             "bound": abs(result["bound"]), "free": abs(result["free"]), "stokes_bound": result["stokes_bound"],
             "beat_length_m": beat, "second_spread": float((second.max() - second.min()) / result["stokes_bound"]),
             "second_mean_over_stokes": float(second.mean() / result["stokes_bound"])}
@@ -217,10 +221,8 @@ def second_order_figure(results: dict, path: Path) -> None:
     for name, colour, label in (("second_order_1", "C0", "first-order paddle"),
                                 ("second_order_2", "C1", "second-order paddle (Madsen)")):
         r = results[name]
-        x, first = np.array(r["x"]), np.array(r["first"])
-        local_stokes = r["stokes_bound"] * (first / first.mean()) ** 2
-        ax.plot(x, r["second"], "o-", color=colour, ms=3, label=f"{label}: second harmonic")
-        ax.plot(x, local_stokes, "--", color=colour, lw=1, label=f"{label}: Stokes' bound amplitude")
+        ax.plot(r["x"], r["second"], "o-", color=colour, ms=3, label=f"{label}: second harmonic")
+        ax.plot(r["x"], r["local_stokes"], "--", color=colour, lw=1, label=f"{label}: Stokes' bound amplitude")
     ax.set_xlabel("x from the paddle (m)")
     ax.set_ylabel("amplitude (m)")
     ax.legend(fontsize=7)

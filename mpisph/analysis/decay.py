@@ -62,13 +62,13 @@ def fit_incident_and_reflected(x, amplitudes, k_linear: float) -> dict:
     xs = x - x0
     k_grid = k_linear * np.linspace(*WAVENUMBER_RANGE, 121)
     d_grid = np.linspace(*DECAY_RANGE, 201)
-    for _ in range(3):
+    for refinement in range(3):
         residual, amp_a, amp_r = _residuals(xs, a, k_grid, d_grid)
         i, j = np.unravel_index(np.argmin(residual), residual.shape)
         dk, dd = k_grid[1] - k_grid[0], d_grid[1] - d_grid[0]
         k_best, d_best = k_grid[i], d_grid[j]
         if i in (0, k_grid.size - 1) or j in (0, d_grid.size - 1):
-            if k_grid.size == 121:  # the first, widest grid: the model does not describe the wave
+            if refinement == 0:  # on the widest grid's edge: the model does not describe the wave
                 raise CaseError(f"the two-wave fit on the flat part (x = {x.min():g} to {x.max():g} m) "
                                 f"finds no decay in {DECAY_RANGE} 1/m and wavenumber within "
                                 f"{WAVENUMBER_RANGE} of linear theory's: is the wave regular and steady there?")
