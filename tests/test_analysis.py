@@ -320,6 +320,39 @@ def test_linear_shoaling_height_on_the_seed_beach_breaks_at_section_49():
     assert float(np.interp(19.8, x, height)) / 0.11 == pytest.approx(1.112, abs=1e-3)
 
 
+def test_nonlinear_shoaling_height_follows_shutos_three_regimes_on_the_seed_beach():
+    """Shuto's nonlinear shoaling of the seed's 0.11 m wave from section 76: linear shoaling while
+    U_s = g H T^2 / d^2 < 30, then H d^(2/7) constant, then H d^(5/2) (sqrt(U_s) - 2 sqrt 3) constant
+    (Goda 2000, section 3.5). Tolerances: 1e-9 on the linear part and on each invariant (rounding of the
+    march); a step's jump in height under 0.2% where a regime begins (the 4000 steps are 4 mm of
+    x, 0.2 mm of depth: continuity, not a jump); at section 55, +14.8% (an independent 20,000-step
+    march with bisection gives 0.1262 m) to 1e-3 against linear theory's +11.2%; McCowan's break at
+    section 50.3, shoreward of linear theory's 49.1, to 0.05 of a section."""
+    from mpisph.analysis.theory import nonlinear_shoaling_height, shuto_parameter
+
+    case = make_case()
+    x = np.linspace(10.56, 26.0, 4001)  # the march's own nodes, so no interpolation enters
+    height = nonlinear_shoaling_height(case, x, 10.56, 0.11)
+    linear = analysis.linear_shoaling_height(case, x, 10.56, 0.11)
+    depth = 0.70 - np.clip(x - 11.88, 0.0, None) / 20.0
+    u = shuto_parameter(height, depth, 2.0)
+    first_transition = np.flatnonzero(u >= 30.0)[0]
+    assert np.allclose(height[:first_transition - 1], linear[:first_transition - 1], rtol=1e-9)
+    transition = (u >= 30.5) & (u < 49.5)
+    assert transition.sum() > 10 and np.ptp(height[transition] * depth[transition] ** (2 / 7)) < 1e-9
+    shallow = (u >= 51.0) & np.isfinite(height)
+    invariant = height[shallow] * depth[shallow] ** 2.5 * (np.sqrt(u[shallow]) - 2 * np.sqrt(3.0))
+    assert shallow.sum() > 10 and np.ptp(invariant) < 1e-9 * invariant.max()
+    finite = np.isfinite(height)
+    assert np.max(np.abs(np.diff(height[finite])) / height[finite][1:]) < 2e-3
+    assert float(np.interp(19.8, x, height)) / 0.11 == pytest.approx(1.148, abs=1e-3)
+    assert float(np.interp(19.8, x, linear)) / 0.11 == pytest.approx(1.112, abs=1e-3)
+    last = x[np.flatnonzero(finite)[-1]]
+    assert 100.0 - last / 0.44 == pytest.approx(50.3, abs=0.05)
+    assert np.isnan(height[x > last + 1e-9]).all()
+    assert np.isnan(nonlinear_shoaling_height(case, np.array([5.0]), 10.56, 0.11)).all()
+
+
 def test_a_given_window_is_cut_to_whole_periods_and_checked(tmp_path):
     case = make_case(length=12.0, bottom=FLAT, t_end=20.0)
     run = write_run(tmp_path / "run", case, lambda x, t: 0.05 * np.cos(math.pi * t))

@@ -253,7 +253,8 @@ def summarise(name, run_dir: Path, window=None) -> dict:
 
 def _gauge_figures(row, run_dir, window, case, x, height, toe, sections):
     """sigma, skewness and mean level at the elevation gauges, and the height gained from section 76 to 55
-    against linear shoaling of section 76's height (analysis.linear_shoaling_height)."""
+    against linear and nonlinear shoaling of section 76's height (analysis.linear_shoaling_height,
+    analysis.nonlinear_shoaling_height)."""
     from mpisph import analysis
 
     try:
@@ -271,13 +272,15 @@ def _gauge_figures(row, run_dir, window, case, x, height, toe, sections):
         linear = analysis.linear_shoaling_height(case, np.array([sections["55"]]), sections["76"], h76)[0]
         row["gain_76_55"] = h55 / h76 - 1.0
         row["linear_gain_76_55"] = linear / h76 - 1.0
+        nonlinear = analysis.nonlinear_shoaling_height(case, np.array([sections["55"]]), sections["76"], h76)[0]
+        row["nonlinear_gain_76_55"] = nonlinear / h76 - 1.0
 
 
 def write_outputs(rows, run_dirs, out: Path, window=None):
     gauges = [f"{kind}_{n}" for n in ("76", "55", "49", "47", "45") for kind in ("sigma", "skewness")]
     keys = ["variant", "decay_per_m", "decay_first_harmonic_per_m", "k_over_linear", "flat_reflection",
             "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
-            "gain_76_55", "linear_gain_76_55", "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max",
+            "gain_76_55", "linear_gain_76_55", "nonlinear_gain_76_55", "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max",
             *[f"{g}_m" if g.startswith("sigma") else g for g in gauges], "mean_level_76_m", "mean_level_55_m",
             "steps", "wall_s", "removed",
             "below_bed", "stable"]
@@ -312,7 +315,7 @@ def write_outputs(rows, run_dirs, out: Path, window=None):
         except Exception:  # noqa: BLE001
             continue
         ax.plot(x, height, label=name)
-    from mpisph.analysis import linear_shoaling_height
+    from mpisph.analysis import linear_shoaling_height, nonlinear_shoaling_height
 
     case = load_case(CASE)
     reference_x, toe, _ = flume_of(case)
@@ -322,6 +325,8 @@ def write_outputs(rows, run_dirs, out: Path, window=None):
     shore = np.linspace(reference_x, case.geometry.length, 400)
     ax.plot(shore, linear_shoaling_height(case, shore, reference_x, 0.11), color="k", lw=1.0, ls="--",
             label="linear shoaling of 0.11 m (to McCowan's break)")
+    ax.plot(shore, nonlinear_shoaling_height(case, shore, reference_x, 0.11), color="k", lw=1.2, ls=":",
+            label="nonlinear (Shuto 1974) shoaling of 0.11 m")
     ax.set_xlabel("x from the paddle (m)")
     ax.set_ylabel("wave height (m)")
     ax.legend(fontsize=7, ncol=2)

@@ -49,7 +49,8 @@ from .statistics import (
     zero_crossing_waves,
     zero_upcrossing_waves,
 )
-from .theory import MCCOWAN_INDEX, flat_depth, front_arrival_time, linear_shoaling_height
+from .theory import (MCCOWAN_INDEX, flat_depth, front_arrival_time, linear_shoaling_height,
+                     nonlinear_shoaling_height)
 from .wave_by_wave import (
     RAYLEIGH_H13_OVER_HRMS,
     empirical_exceedance,
@@ -86,6 +87,7 @@ __all__ = [
     "heights_per_period",
     "individual_waves",
     "linear_shoaling_height",
+    "nonlinear_shoaling_height",
     "load_run",
     "moments",
     "peak_frequency",

@@ -13,7 +13,7 @@ from ..errors import CaseError
 from ..geometry.domain import still_water_depth
 from .profile import breaking_point
 from .run import Run
-from .theory import MCCOWAN_INDEX, linear_shoaling_height
+from .theory import MCCOWAN_INDEX, linear_shoaling_height, nonlinear_shoaling_height
 
 SHOWN_PERIODS = 3  # periods shown in the time-series figures
 
@@ -123,8 +123,9 @@ def _draw_heights(ax, x, mean, per_period, label, colour) -> None:
 
 
 def _draw_linear_shoaling(ax, run: Run, profile, label: str) -> None:
-    """What the first run's wave at the toe of the slope would become without loss, up to McCowan's
-    breaking point: the yardstick for SPH's damping on the slope. Nothing on a flat flume."""
+    """What the first run's wave at the toe of the slope would become without loss, by linear theory and
+    by Shuto's nonlinear shoaling, up to McCowan's breaking point: the yardsticks for SPH's damping on
+    the slope. Nothing on a flat flume."""
     x, mean, _ = profile
     depth = still_water_depth(run.case.geometry, x)
     wet = depth > 0
@@ -136,6 +137,8 @@ def _draw_linear_shoaling(ax, run: Run, profile, label: str) -> None:
     ax.plot(shoreward, linear_shoaling_height(run.case, shoreward, x[toe], mean[toe]), color="0.35",
             ls="-.", lw=1.1, label=f"linear shoaling of {label}'s H at the toe of the slope, to McCowan's "
                                    f"H = {MCCOWAN_INDEX:g} d")
+    ax.plot(shoreward, nonlinear_shoaling_height(run.case, shoreward, x[toe], mean[toe]), color="0.35",
+            ls=":", lw=1.3, label="nonlinear (Shuto 1974) shoaling of the same H")
 
 
 def _draw_depth(ax, run: Run) -> None:
