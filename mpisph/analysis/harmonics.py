@@ -30,10 +30,8 @@ import numpy as np
 from ..errors import CaseError
 from ..wavemaker.linear import wavenumber
 from .reflection import MIN_SEPARABILITY, two_wave_least_squares
-from .run import elevation_gauges
 from .statistics import window_weights
-from .theory import flat_depth
-from .windows import steady_window
+from .windows import steady_flat_gauges
 
 
 def stokes_bound_amplitude(amplitude: float, period: float, depth: float, gravity: float = 9.81) -> float:
@@ -80,13 +78,7 @@ def harmonic_analysis(run, names, window=None) -> dict:
     flag = f"harmonics at {', '.join(names)}"
     if len(names) < 2:
         raise CaseError(f"{flag}: give at least two gauges on the flat part of the flume")
-    gauges = elevation_gauges(run, list(names), flag)
-    x = np.array([g["x_m"] for g in gauges], dtype=np.float64)
-    depth = flat_depth(run.case, x, flag)
-    win = steady_window(run, float(x.max()), window)
-    if win.periods < 1:
-        raise CaseError(f"{flag}: the wave train is steady there only from t = {win.settled_at:.2f} s, after "
-                        f"the record ends; run the case longer or give --window")
+    gauges, x, depth, win = steady_flat_gauges(run, names, flag, window)
     amplitudes = np.array([harmonic_amplitudes(run.time, run.eta(g["name"]), run.period, win.start, win.end)
                            for g in gauges])
     gravity = run.case.physics.gravity

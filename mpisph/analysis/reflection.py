@@ -41,10 +41,8 @@ import numpy as np
 from ..errors import CaseError
 from ..wavemaker.linear import group_velocity, wavenumber
 from ..wavemaker.spectra import spectral_moment
-from .run import elevation_gauges
 from .spectra import in_band, segment_samples, segment_transforms, uniform_record, welch_dof
-from .theory import flat_depth
-from .windows import steady_window
+from .windows import steady_flat_gauges
 
 MIN_SEPARABILITY = math.sin(0.1 * math.pi) ** 2
 BAND_AROUND_PEAK = (0.5, 2.0)  # default band for Kr, in units of the incident peak frequency
@@ -184,14 +182,7 @@ def reflection_analysis(run, names, segment_duration: float, window=None, band=N
     flag = "--reflection " + " ".join(f"'{name}'" for name in names)
     if len(names) != 3:
         raise CaseError(f"{flag}: give three elevation gauges")
-    gauges = elevation_gauges(run, list(names), flag)
-    x = np.array([g["x_m"] for g in gauges], dtype=np.float64)
-    depth = flat_depth(run.case, x, flag)
-    win = steady_window(run, float(x.max()), window)
-    if win.periods < 1:
-        raise CaseError(f"{flag}: the wave train is steady at these gauges only from t = "
-                        f"{win.settled_at:.2f} s, after the record ends; run the case longer or give "
-                        f"--window")
+    gauges, x, depth, win = steady_flat_gauges(run, names, flag, window)
     gravity = run.case.physics.gravity
     spectra = separate_reflection(run.time, [run.eta(g["name"]) for g in gauges], x, depth, segment_duration,
                                   run.case.gauges.sample_rate, win.start, win.end, gravity)

@@ -22,6 +22,15 @@ def _frequency_limit(f: np.ndarray, density: np.ndarray) -> float:
     return min(float(f[-1]), SHOWN_PEAK_FREQUENCIES * float(f[finite][np.argmax(density[finite])]))
 
 
+def _finish(plt, fig, ax, path: Path, which: str = "major") -> None:
+    """Grid, legend, layout; written to path and closed."""
+    ax.grid(alpha=0.3, which=which)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_spectrum(spec: Spectrum, stats: dict, target, name: str, path: Path) -> None:
     """S(f) at one gauge, its 95% band (Welch's dof) shaded, the target dashed when there is one."""
     plt = _pyplot()
@@ -38,11 +47,7 @@ def plot_spectrum(spec: Spectrum, stats: dict, target, name: str, path: Path) ->
     ax.set_title(f"{name}: Hm0 = {stats['hm0']:.4f} m, Tp = {stats['tp']:.3f} s, Tm01 = {stats['tm01']:.3f} "
                  f"s, Tm02 = {stats['tm02']:.3f} s\n{spec.segments} segments of {spec.segment_duration:g} s, "
                  f"df = {spec.resolution:.4g} Hz", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(plt, fig, ax, path)
 
 
 def plot_height_distribution(heights: np.ndarray, hrms: float, hm0: float, name: str, crossing: str,
@@ -65,11 +70,7 @@ def plot_height_distribution(heights: np.ndarray, hrms: float, hm0: float, name:
     ax.set_xlabel("h / Hrms")
     ax.set_ylabel("P(H > h)")
     ax.set_title(f"{name}: wave heights against Rayleigh's distribution", fontsize=9)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(plt, fig, ax, path, which="both")
 
 
 def plot_reflection(result: dict, path: Path) -> None:
@@ -87,8 +88,4 @@ def plot_reflection(result: dict, path: Path) -> None:
     ax.set_title(f"Incident and reflected spectra (Mansard & Funke): Kr = {result['kr']:.3f} over {f0:.3g}-"
                  f"{f1:.3g} Hz\nfrom {', '.join(result['gauges'])}; {spectra.dof:.0f} degrees of freedom; "
                  f"gaps: inseparable", fontsize=9)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(plt, fig, ax, path)

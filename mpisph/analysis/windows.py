@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import CaseError
-from .run import Run
-from .theory import front_arrival_time
+from .run import Run, elevation_gauges
+from .theory import flat_depth, front_arrival_time
 
 # The front of a linear wave train spreads as it travels (its leading waves are dispersive and
 # smaller); two periods after the estimated arrival of the full-height train it has passed.
@@ -70,3 +70,19 @@ def check_window(run: Run, window) -> tuple[float, float]:
 
 def _inside(t: np.ndarray, window: Window) -> np.ndarray:
     return (t >= window.start - TIME_TOL) & (t <= window.end + TIME_TOL)
+
+
+def steady_flat_gauges(run: Run, names, flag: str, window=None):
+    """(gauges, x, depth, window) of named elevation gauges analysed together: their gauges.json
+    entries, positions, the depth of the flat stretch they stand on, and the steady window of the one
+    farthest from the paddle (the last to settle), shared by all. CaseError naming the flag if a gauge
+    is unknown, off the flat stretch, or the train is steady there only after the record ends."""
+    gauges = elevation_gauges(run, list(names), flag)
+    x = np.array([g["x_m"] for g in gauges], dtype=np.float64)
+    depth = flat_depth(run.case, x, flag)
+    win = steady_window(run, float(x.max()), window)
+    if win.periods < 1:
+        raise CaseError(f"{flag}: the wave train is steady at these gauges only from t = "
+                        f"{win.settled_at:.2f} s, after the record ends; run the case longer or give "
+                        f"--window")
+    return gauges, x, depth, win

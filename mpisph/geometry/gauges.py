@@ -54,25 +54,20 @@ def _label(section):
     return f"section {section:g}"
 
 
+def _positions_and_names(cfg, sections, xs) -> tuple[list, list]:
+    """x and name of gauges given by section number, then of those given by x."""
+    positions = [_section_x(cfg, s) for s in sections] + list(xs)
+    names = [_label(s) for s in sections] + [f"x {x:g} m" for x in xs]
+    return positions, names
+
+
 def make_gauges(case, domain) -> GaugeSet:
     """Gauge positions from the case; a gauge outside the flume or in air is a CaseError."""
     cfg = case.gauges
     length = case.geometry.length
     still = domain.still_water
-    ex, en = [], []
-    for s in cfg.elevation_sections:
-        ex.append(_section_x(cfg, s))
-        en.append(_label(s))
-    for x in cfg.elevation_x:
-        ex.append(x)
-        en.append(f"x {x:g} m")
-    vx, vn = [], []
-    for s in cfg.velocity_sections:
-        vx.append(_section_x(cfg, s))
-        vn.append(_label(s))
-    for x in cfg.velocity_x:
-        vx.append(x)
-        vn.append(f"x {x:g} m")
+    ex, en = _positions_and_names(cfg, cfg.elevation_sections, cfg.elevation_x)
+    vx, vn = _positions_and_names(cfg, cfg.velocity_sections, cfg.velocity_x)
     for name, x in zip(en + vn, ex + vx):
         if not 0.0 < x < length:
             raise CaseError(f"gauge '{name}' at x = {x:.3f} m lies outside the flume (0 to {length} m); "

@@ -15,7 +15,7 @@ import numpy as np
 from ..errors import CaseError, OneLineParser, report
 from ..state import FLUID
 from .hdf5 import UNITS
-from .rundir import read_snapshot, snapshots
+from .rundir import make_output_dir, read_snapshot, snapshots
 
 DERIVED = {"speed": "m/s"}  # fields computed from the stored ones
 BAR_WIDTH = 0.25  # share of the picture's width kept free for the colour bar
@@ -115,10 +115,7 @@ def render(run_dir, field="speed", window=None, gif=False, out_dir=None, size=(9
             lo, hi = 0.0, 1.0
         clim = (lo, hi) if hi > lo else (lo - 0.5, lo + 0.5)
     out_dir = Path(out_dir) if out_dir else run_dir / "frames"
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CaseError(f"cannot create {out_dir} ({exc.strerror}); give a writable --out") from None
+    make_output_dir(out_dir)
     written = []
     for step, t, attrs, fields in frames:
         path = out_dir / f"{field}_{step:08d}.png"

@@ -33,6 +33,14 @@ CHECKPOINT_FIELDS = FIELDS + ("p",)  # the full state, and p so a checkpoint rea
 STALE = (gauge_csv.GAUGES, gauge_csv.PROFILE, SUMMARY)
 
 
+def make_output_dir(out_dir: Path) -> None:
+    """Create a converter's output directory (and its parents); CaseError if it cannot be created."""
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CaseError(f"cannot create {out_dir} ({exc.strerror}); give a writable --out") from None
+
+
 def check_run_dir(run_dir: Path, case_toml: str, overwrite: bool) -> None:
     """CaseError if a run cannot write run_dir: a file, not writable, or holding another run."""
     if run_dir.exists() and not run_dir.is_dir():

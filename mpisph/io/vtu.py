@@ -13,7 +13,7 @@ from xml.sax.saxutils import quoteattr
 import numpy as np
 
 from ..errors import CaseError, OneLineParser, report
-from .rundir import read_snapshot, snapshots
+from .rundir import make_output_dir, read_snapshot, snapshots
 
 
 def to_mesh(fields: dict):
@@ -43,10 +43,7 @@ def convert(run_dir, out_dir=None) -> Path:
     run_dir = Path(run_dir)
     found = snapshots(run_dir)
     out_dir = Path(out_dir) if out_dir else run_dir / "vtu"
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CaseError(f"cannot create {out_dir} ({exc.strerror}); give a writable --out") from None
+    make_output_dir(out_dir)
     entries = []
     for step, t, path in found:
         _, fields = read_snapshot(path)
