@@ -5,8 +5,10 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from mpisph.io.checkpoint import load_checkpoint
 from mpisph.parallel.launch import mpiexec
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -51,3 +53,20 @@ def pytest_collection_modifyitems(config, items):
     for item in items:
         if "slow" in item.keywords:
             item.add_marker(skip)
+
+
+def final_checkpoint(run_dir):
+    """(state, the state fields of the newest checkpoint) with the fields sorted by global id, so that
+    runs on different rank counts compare particle by particle."""
+    state, fields = load_checkpoint(run_dir)
+    order = np.argsort(fields["gid"])
+    return state, {k: v[order] for k, v in fields.items()}
+
+
+def assert_bad_input_refused(done, message, out):
+    """The error contract for bad input: exit 2, one line "mpisph: error: ..." holding message, and
+    nothing written to out."""
+    assert done.returncode == 2
+    lines = done.stderr.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("mpisph: error: ") and message in lines[0], done.stderr
+    assert not out.exists()  # nothing written on bad input

@@ -23,6 +23,7 @@ from mpisph.errors import CaseError
 from mpisph.geometry.gauges import make_gauges
 from mpisph.geometry.flume import build
 from mpisph.wavemaker.linear import group_velocity, shoaling_coefficient, wavenumber
+from conftest import assert_bad_input_refused
 
 ROOT = Path(__file__).resolve().parent.parent
 G = 9.81
@@ -469,10 +470,7 @@ def _wrong_labels(tmp_path):
 ], ids=["missing", "not-a-run", "no-gauges", "window", "labels"])
 def test_bad_input_is_one_line_and_exit_2(tmp_path, make_args, message):
     done = run_analysis(*make_args(tmp_path), "--out", tmp_path / "out")
-    assert done.returncode == 2
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("mpisph: error: ") and message in lines[0], done.stderr
-    assert not (tmp_path / "out").exists()  # nothing written on bad input
+    assert_bad_input_refused(done, message, tmp_path / "out")
 
 
 def test_reference_profile_is_read_as_the_mean_of_its_periods(tmp_path):

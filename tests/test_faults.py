@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from conftest import ROOT, mpisph_command, run_mpisph
+from conftest import final_checkpoint, ROOT, mpisph_command, run_mpisph
 
 from mpisph.config import dumps_toml
 from mpisph.errors import EXIT_RUNTIME
 from mpisph.state import FIELDS
-from mpisph.io.checkpoint import has_checkpoint, load_checkpoint
+from mpisph.io.checkpoint import has_checkpoint
 
 pytestmark = pytest.mark.mpi
 
@@ -73,11 +73,6 @@ def _abort_lines(proc):
     return lines
 
 
-def _final_state(run_dir):
-    state, fields = load_checkpoint(run_dir)
-    order = np.argsort(fields["gid"])
-    return state, {k: v[order] for k, v in fields.items()}
-
 
 def _assert_same_state(a, b):
     (state_a, fields_a), (state_b, fields_b) = a, b
@@ -126,14 +121,14 @@ def test_bad_state_stops_both_ranks_with_the_last_good_state(case_file, uninterr
     assert proc.stderr.splitlines() == [expected]
     assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
     # the value was spoiled at the end of step 3; the last state that passed the check is step 2's
-    state, fields = _final_state(out)
+    state, fields = final_checkpoint(out)
     assert state["step"] == 2
     assert all(np.isfinite(fields[k]).all() for k in FIELDS)
     assert fields["rho"].max() < 1.3 * 1000.0
     # and it is a real state of the run: continuing from it ends where the uninterrupted run ends
     proc = _run(["--restart", out, "--quiet"])
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    _assert_same_state(_final_state(out), _final_state(uninterrupted))
+    _assert_same_state(final_checkpoint(out), final_checkpoint(uninterrupted))
 
 
 @pytest.mark.timeout(200)
@@ -145,7 +140,7 @@ def test_time_step_below_the_floor_stops_the_run(case_file, tmp_path):
     (line,) = proc.stderr.splitlines()
     assert line.startswith("mpisph: error: the time step collapsed to ") and "e-04 s (below" in line
     assert "below integrator.dt_min = 0.0009 s) at step 0, t = 0.000000 s" in line
-    assert _final_state(out)[0]["step"] == 0  # the initial state, checkpointed
+    assert final_checkpoint(out)[0]["step"] == 0  # the initial state, checkpointed
 
 
 @pytest.mark.timeout(200)
@@ -162,7 +157,7 @@ def test_particles_thrown_out_are_removed_and_counted(case_file, uninterrupted, 
     fluid_mass = 1000.0 * 0.02 ** 2
     mass = summary["mass_start_kg_per_m"] - removed * fluid_mass
     assert summary["mass_end_kg_per_m"] == pytest.approx(mass)
-    _, fields = _final_state(out)
+    _, fields = final_checkpoint(out)
     assert int(np.sum(fields["kind"] == 0)) == fluid - removed
     whole = json.loads((uninterrupted / "summary.json").read_text())
     assert summary["steps"] == whole["steps"]
@@ -188,7 +183,7 @@ def test_a_fluid_particle_out_of_the_density_band_is_removed_when_asked(case_fil
     whole = json.loads((uninterrupted / "summary.json").read_text())
     assert summary["simulated_time_s"] == pytest.approx(whole["simulated_time_s"], abs=1e-3)
     assert summary["mass_end_kg_per_m"] == pytest.approx(summary["mass_start_kg_per_m"] - 1000.0 * 0.02 ** 2)
-    _, fields = _final_state(out)
+    _, fields = final_checkpoint(out)
     assert int(np.sum(fields["kind"] == 0)) == summary["particles"]["fluid"] - 1
     assert fields["rho"].min() > 0.7 * 1000.0
     proc = _run([case_file, "--out", tmp_path / "stopped", "--quiet"], env={"MPISPH_TEST_FAULT": "fluid_density:1:3"})
@@ -206,10 +201,10 @@ def test_sigterm_on_one_rank_checkpoints_and_restarts(case_file, uninterrupted, 
                 f"written, continue with --restart {out}")
     assert proc.stderr.splitlines() == [expected]
     assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
-    assert _final_state(out)[0]["step"] == 7
+    assert final_checkpoint(out)[0]["step"] == 7
     proc = _run(["--restart", out, "--quiet"])
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    _assert_same_state(_final_state(out), _final_state(uninterrupted))
+    _assert_same_state(final_checkpoint(out), final_checkpoint(uninterrupted))
     assert (out / "gauges.csv").read_text() == (uninterrupted / "gauges.csv").read_text()
 
 
@@ -270,7 +265,7 @@ def test_sigint_sent_to_one_rank_stops_both(case_file, tmp_path):
     (line,) = err.splitlines()
     assert line.startswith("mpisph: stopped by signal 2 at step ") and f"--restart {out}" in line
     step = int(line.split("at step ")[1].split(",")[0])
-    assert _final_state(out)[0]["step"] == step
+    assert final_checkpoint(out)[0]["step"] == step
     assert took < FAULT_TO_END_BOUND_S
 
 
@@ -282,11 +277,11 @@ def test_sigkill_mid_run_then_restart_matches_the_uninterrupted_run(case_file, u
     assert proc.returncode != 0, proc.stdout + proc.stderr
     assert _fault_to_end(proc, out) < FAULT_TO_END_BOUND_S
     assert has_checkpoint(out)
-    killed_at = _final_state(out)[0]["step"]
+    killed_at = final_checkpoint(out)[0]["step"]
     assert 5 <= killed_at < 12  # a periodic checkpoint before the kill, none after it
     proc = _run(["--restart", out, "--quiet"])
     assert proc.returncode == 0, proc.stdout + proc.stderr
-    _assert_same_state(_final_state(out), _final_state(uninterrupted))
+    _assert_same_state(final_checkpoint(out), final_checkpoint(uninterrupted))
     assert (out / "gauges.csv").read_text() == (uninterrupted / "gauges.csv").read_text()
     summary = json.loads((out / "summary.json").read_text())
     assert summary["steps"] == json.loads((uninterrupted / "summary.json").read_text())["steps"]
@@ -379,4 +374,4 @@ def test_a_wave_that_overtops_the_end_wall_loses_fluid_and_it_is_counted(tmp_pat
     (line,) = proc.stderr.splitlines()
     pattern = r"mpisph: error: \d+ fluid particles \(\d+\.\d\d%\) left the domain by step \d+, t = "
     assert re.match(pattern, line), line
-    assert _final_state(out)[0]["step"] < one["steps"]
+    assert final_checkpoint(out)[0]["step"] < one["steps"]

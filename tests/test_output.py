@@ -16,11 +16,11 @@ import sys
 import h5py
 import numpy as np
 import pytest
-from conftest import MPIEXEC, ROOT, run_mpisph
+from conftest import final_checkpoint, MPIEXEC, ROOT, run_mpisph
 
 from mpisph.config import load_case
 from mpisph.state import FIELDS, PREVIOUS_STEP_FIELDS
-from mpisph.io.checkpoint import has_checkpoint, load_checkpoint
+from mpisph.io.checkpoint import has_checkpoint
 from mpisph.io.hdf5 import DRIVER_ENV, UNITS, parallel_hdf5_available
 from mpisph.io.rundir import SNAPSHOT_FIELDS
 from mpisph.physics.eos import pressure
@@ -56,11 +56,6 @@ def _datasets(path):
     with h5py.File(path, "r") as fh:
         return {k: fh[k][...] for k in fh}, dict(fh.attrs)
 
-
-def _final_checkpoint(run_dir):
-    state, fields = load_checkpoint(run_dir)
-    order = np.argsort(fields["gid"])
-    return state, {k: v[order] for k, v in fields.items()}
 
 
 def _assert_same_run_state(a, b):
@@ -220,11 +215,11 @@ def test_mpiio_writer_with_an_empty_rank(tmp_path):
 def test_restart_is_bitwise_identical(reference, first_legs, tmp_path, first, second):
     out = tmp_path / "run"
     shutil.copytree(first_legs[first], out)
-    assert _final_checkpoint(out)[0]["step"] == 25
+    assert final_checkpoint(out)[0]["step"] == 25
     proc = _run(["--restart", out, "--t-end", repr(T_END), "--quiet"], ranks=second)
     assert "error" not in proc.stderr
     assert load_case(out / "case.toml").run.t_end == T_END  # the resolved case holds the new t_end
-    _assert_same_run_state(_final_checkpoint(out), _final_checkpoint(reference))
+    _assert_same_run_state(final_checkpoint(out), final_checkpoint(reference))
     # the snapshots after the restart are the uninterrupted run's too
     for name in ("snap_00000030.h5", "snap_00000040.h5"):
         a, attrs_a = _datasets(out / "snapshots" / name)
@@ -247,9 +242,9 @@ def test_verlet_restart_is_bitwise_identical(tmp_path):
     _run(verlet + ["--t-end", repr(T_END), "--out", reference_run])
     out = tmp_path / "run"
     _run(verlet + ["--t-end", repr(T_STOP), "--out", out], ranks=2)
-    assert _final_checkpoint(out)[0]["step"] == 25
+    assert final_checkpoint(out)[0]["step"] == 25
     _run(["--restart", out, "--t-end", repr(T_END), "--quiet"])
-    restarted, uninterrupted = _final_checkpoint(out), _final_checkpoint(reference_run)
+    restarted, uninterrupted = final_checkpoint(out), final_checkpoint(reference_run)
     _assert_same_run_state(restarted, uninterrupted)
     for name in PREVIOUS_STEP_FIELDS:
         assert np.array_equal(restarted[1][name], uninterrupted[1][name]), name
@@ -266,11 +261,11 @@ def test_restart_after_sigterm_with_free_time_steps(tmp_path):
     _run(common + ["--out", whole], env=SERIAL)
     proc = _run(common + ["--out", parted], ranks=2, env={"MPISPH_TEST_FAULT": "sigterm:1:15"}, ok=False)
     assert proc.returncode == 143, proc.stderr
-    assert _final_checkpoint(parted)[0]["step"] == 15
+    assert final_checkpoint(parted)[0]["step"] == 15
     _run(["--restart", parted, "--quiet"])
-    reference_state = _final_checkpoint(whole)
+    reference_state = final_checkpoint(whole)
     assert reference_state[0]["step"] > 15
-    _assert_same_run_state(_final_checkpoint(parted), reference_state)
+    _assert_same_run_state(final_checkpoint(parted), reference_state)
 
 
 def _assert_readable(run_dir, steps):
@@ -299,11 +294,11 @@ def test_sigkill_during_a_write_leaves_readable_files_and_restarts(reference, tm
     assert (out / "snapshots" / "snap_00000030.h5.part").exists()  # the write was cut halfway
     assert not (out / "snapshots" / "snap_00000030.h5").exists()
     _assert_readable(out, [0, 10, 20])
-    assert has_checkpoint(out) and _final_checkpoint(out)[0]["step"] == 20
+    assert has_checkpoint(out) and final_checkpoint(out)[0]["step"] == 20
     _run(["--restart", out, "--quiet"], ranks=ranks, env={DRIVER_ENV: driver})
     _assert_readable(out, [0, 10, 20, 30, 40])
     assert not list(out.rglob("*.part"))
-    _assert_same_run_state(_final_checkpoint(out), _final_checkpoint(reference))
+    _assert_same_run_state(final_checkpoint(out), final_checkpoint(reference))
 
 
 @pytest.mark.timeout(200)

@@ -257,6 +257,17 @@ def test_still_water_stays_hydrostatic_and_still():
     assert sim.removed == 0
 
 
+def _assert_constant_forcing(x, z, u, w, rho, t, a, drho, position_tolerance):
+    """Particle 0, started at (0.1, 0.5) with (0.3, 0.2) m/s and rho 1000 under the constant
+    acceleration a and density rate drho, where it is at t: x0 + v0 t + a t^2 / 2, v0 + a t,
+    rho0 + drho t (velocities to 1e-13, density to 1e-10); particle 1, the wall, where it started."""
+    assert x[0] == pytest.approx(0.1 + 0.3 * t + 0.5 * a[0] * t * t, abs=position_tolerance)
+    assert z[0] == pytest.approx(0.5 + 0.2 * t + 0.5 * a[1] * t * t, abs=position_tolerance)
+    assert (u[0], w[0]) == (pytest.approx(0.3 + a[0] * t, abs=1e-13), pytest.approx(0.2 + a[1] * t, abs=1e-13))
+    assert rho[0] == pytest.approx(1000.0 + drho * t, abs=1e-10)
+    assert (x[1], z[1], rho[1]) == (0.0, 0.0, 1000.0)
+
+
 def test_verlet_is_exact_under_constant_forcing():
     """Under a constant acceleration and density rate, the Verlet scheme started by an Euler step
     (and with Euler steps every 4th) gives x0 + v0 t + a t^2 / 2, v0 + a t and rho0 + D t: the
@@ -272,12 +283,7 @@ def test_verlet_is_exact_under_constant_forcing():
     for step in range(steps):
         verlet_step(2, kind, x, z, u, w, rho, u_prev, w_prev, rho_prev, d, ax, az, zero, zero, dt, 1000.0,
                 step % 4 == 0)
-    t = steps * dt
-    assert x[0] == pytest.approx(0.1 + 0.3 * t + 0.5 * a[0] * t * t, abs=1e-14)
-    assert z[0] == pytest.approx(0.5 + 0.2 * t + 0.5 * a[1] * t * t, abs=1e-14)
-    assert (u[0], w[0]) == (pytest.approx(0.3 + a[0] * t, abs=1e-13), pytest.approx(0.2 + a[1] * t, abs=1e-13))
-    assert rho[0] == pytest.approx(1000.0 + drho * t, abs=1e-10)
-    assert (x[1], z[1], rho[1]) == (0.0, 0.0, 1000.0)
+    _assert_constant_forcing(x, z, u, w, rho, steps * dt, a, drho, position_tolerance=1e-14)
 
 
 def test_verlet_takes_an_euler_step_after_each_shepard_filter(monkeypatch):
@@ -381,12 +387,7 @@ def test_predictor_corrector_is_exact_under_constant_forcing():
     particle stays and its density is floored at rho0."""
     dt, steps, a, drho = 1e-3, 13, (0.7, -9.81), -2.0
     x, z, u, w, rho = _constant_forcing_run(False, steps, dt, a, drho)
-    t = steps * dt
-    assert x[0] == pytest.approx(0.1 + 0.3 * t + 0.5 * a[0] * t * t, abs=1e-13)
-    assert z[0] == pytest.approx(0.5 + 0.2 * t + 0.5 * a[1] * t * t, abs=1e-13)
-    assert (u[0], w[0]) == (pytest.approx(0.3 + a[0] * t, abs=1e-13), pytest.approx(0.2 + a[1] * t, abs=1e-13))
-    assert rho[0] == pytest.approx(1000.0 + drho * t, abs=1e-10)
-    assert (x[1], z[1], rho[1]) == (0.0, 0.0, 1000.0)
+    _assert_constant_forcing(x, z, u, w, rho, steps * dt, a, drho, position_tolerance=1e-13)
 
 
 def test_symplectic_step_by_hand():

@@ -19,6 +19,7 @@ from mpisph.config import load_case
 from mpisph.errors import CaseError
 from mpisph.wavemaker.linear import wavenumber
 from mpisph.wavemaker.spectra import spectral_moment, spectrum
+from conftest import assert_bad_input_refused
 
 DEPTH = 0.7
 HM0, TP, GAMMA = 0.08, 1.5, 3.3
@@ -548,7 +549,4 @@ def _beach_run(tmp_path):
         "segment-alone"])
 def test_bad_wave_input_is_one_line_and_exit_2(tmp_path, make_args, message):
     done = run_analysis(*make_args(tmp_path), "--out", tmp_path / "out")
-    assert done.returncode == 2
-    lines = done.stderr.splitlines()
-    assert len(lines) == 1 and lines[0].startswith("mpisph: error: ") and message in lines[0], done.stderr
-    assert not (tmp_path / "out").exists()  # nothing written on bad input
+    assert_bad_input_refused(done, message, tmp_path / "out")
