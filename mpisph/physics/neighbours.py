@@ -26,11 +26,14 @@ import numba as nb
 import numpy as np
 
 COLUMNS_PER_SUPPORT = 1
-# Windows are widened, within their column, to a multiple of this many candidates: LLVM's vector
-# body of the pair loops takes 16 candidates an iteration on AVX2 (4 lanes, 4 interleaved), and a
-# window that ends inside it finishes in scalar code (Test 1: 78 ns for a 15-candidate window, 61
-# ns for 16). The added candidates lie outside the support and contribute exactly nothing.
-WINDOW_MULTIPLE = 16
+# Windows are widened, within their column, to a multiple of this many candidates, so that LLVM's
+# vector code of the pair loops ends on whole vectors instead of a scalar tail. On AVX2 it takes 16
+# candidates an iteration, then 4 at a time, then one at a time: a window of the fluid sums took 51,
+# 70, 63, 83, 73 and 92 ns at 16, 15, 20, 22, 24 and 32 candidates, and the paper's Test 1 stepped
+# 11% faster at a multiple of 4 than of 16. On AVX-512 the pair sum takes the same time within 3% at
+# multiples of 4, 8 and 16 (tools/window_cost.py, tools/pair_parts.py, docs/performance.md). The
+# added candidates lie outside the support and contribute exactly nothing.
+WINDOW_MULTIPLE = 4
 
 # the local part of the global column grid: columns of width column_width from x_origin; this
 # rank's columns start at global column col_lo
