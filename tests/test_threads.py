@@ -24,9 +24,10 @@ def _cpu_flags() -> set:
 
 @pytest.mark.skipif("avx2" not in _cpu_flags(), reason="the packed-instruction check is for AVX2 machines")
 def test_the_pair_loop_is_vectorised():
-    """LLVM turns the inner pair loops into packed double-precision instructions on 256-bit registers:
-    square roots, divisions and fused multiply-adds of four candidates at once (the check on the
-    generated assembly). Compiled afresh, with the production options, so that it can be inspected."""
+    """LLVM turns the inner pair loops into packed double-precision instructions on vector registers,
+    256-bit (ymm, AVX2) or 512-bit where the machine has AVX-512 (zmm): square roots, divisions and
+    fused multiply-adds of four or eight candidates at once (the check on the generated assembly).
+    Compiled afresh, with the production options, so that it can be inspected."""
     import re
 
     case = load_case("run/still_water.toml")
@@ -37,9 +38,9 @@ def test_the_pair_loop_is_vectorised():
     compiled = numba.njit(nogil=True, **options)(rates_of_slice.py_func)
     compiled(0, prepared.order.size, n_owned, prepared, sim.pair_parameters, False, empty_rates(n_owned, False))
     asm = compiled.inspect_asm(compiled.signatures[0])
-    assert re.search(r"vsqrtpd\s+[^\n]*%ymm", asm), "no packed square root"
-    assert re.search(r"vdivpd\s+[^\n]*%ymm", asm), "no packed division"
-    assert len(re.findall(r"vfn?m(add|sub)\d+pd\s+[^\n]*%ymm", asm)) > 20, "few packed fused multiply-adds"
+    assert re.search(r"vsqrtpd\s+[^\n]*%[yz]mm", asm), "no packed square root"
+    assert re.search(r"vdivpd\s+[^\n]*%[yz]mm", asm), "no packed division"
+    assert len(re.findall(r"vfn?m(add|sub)\d+pd\s+[^\n]*%[yz]mm", asm)) > 20, "few packed fused multiply-adds"
 
 
 @pytest.mark.mpi
