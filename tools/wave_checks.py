@@ -14,9 +14,10 @@ finished run is reused. What each measures:
   repeat period; Hm0 and Tp at the gauge 2 m from the paddle against the target, and its spectrum
   against the target within the chi-square interval of its degrees of freedom.
 - closed, closed_absorbing: a regular wave in a flume closed by a vertical wall near resonance, with
-  and without active absorption at the paddle: the height at the wall over time.
-- damping_zone: the same wave in front of a damping zone: its reflection coefficient from three
-  gauges (Mansard & Funke 1980).
+  and without active absorption at the paddle: the height 0.3 m in front of the paddle and 0.15 m
+  in front of the wall, period by period.
+- damping_zone: a regular wave H = 0.05 m, T = 1.5 s in 0.5 m of water in front of a damping zone:
+  its reflection coefficient from three gauges, at the wave frequency and by Mansard & Funke (1980).
 - paddle_open, paddle_closed: that wave generated with active absorption, in front of the damping
   zone and in the same flume closed by a wall: the paddle's own reflection coefficient from three
   gauges in front of it, the difference of the two runs (paddle_closed's docstring).
@@ -56,8 +57,9 @@ ABSORBED_WAVE = ["geometry.water_depth=0.5", "wavemaker.height=0.05", "wavemaker
 CLOSED = ["geometry.length=2.4", "geometry.height=0.8", "geometry.water_depth=0.4", "geometry.bottom_x=[0.0]",
           "geometry.bottom_z=[0.0]", "particles.dx=0.04", "particles.h=0.066667", "wavemaker.kind=\"piston\"",
           "wavemaker.height=0.045", "wavemaker.period=1.4", "wavemaker.ramp_periods=1.0", "gauges.sample_rate=50",
-          "gauges.elevation_sections=[]", "gauges.elevation_x=[0.3, 2.36]", "gauges.velocity_sections=[]",
+          "gauges.elevation_sections=[]", "gauges.elevation_x=[0.3, 2.25]", "gauges.velocity_sections=[]",
           "gauges.profile_spacing=0", "run.t_end=30.0", *QUIET]
+IRREGULAR_BANDS_HZ = [0.25, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5]
 CHECKS = {
     "second_order_1": ("run/second_order_flume.toml", ["wavemaker.order=1", "wavemaker.absorption=false",
                                                         *SECOND_ORDER]),
@@ -125,27 +127,47 @@ def irregular(run_dir: Path) -> dict:
     lower, upper = spectra.confidence_interval(spec.density, spec.dof)
     energetic = target > 0.1 * target.max()
     inside = np.mean((target[energetic] >= lower[energetic]) & (target[energetic] <= upper[energetic]))
+    # where the energy goes missing: components a fraction of dx long lose more of it
+    band_ratio = {}
+    for f0, f1 in zip(IRREGULAR_BANDS_HZ[:-1], IRREGULAR_BANDS_HZ[1:]):
+        band = (spec.f >= f0) & (spec.f < f1)
+        band_ratio[f"{f0:g}-{f1:g} Hz"] = float(spec.density[band].sum() / target[band].sum())
     return {"hm0": state["hm0"], "hm0_target": run.case.wavemaker.hm0, "tp": state["tp"],
             "tp_parabolic": state["tp_parabolic"], "tp_target": run.case.wavemaker.tp, "dof": spec.dof,
-            "share_of_energetic_bins_within_95_percent_interval": float(inside), "record_s": run.record[1] - start}
+            "share_of_energetic_bins_within_95_percent_interval": float(inside), "record_s": run.record[1] - start,
+            "energy_over_target_by_band": band_ratio, "mean_level_m": float(np.nanmean(run.eta(name)[run.time >= start]))}
 
 
-def closed(run_dir: Path) -> list:
-    """Crest-to-trough height at the wall gauge, period by period."""
+def closed(run_dir: Path) -> dict:
+    """Crest-to-trough height period by period at the gauge 0.3 m in front of the paddle and at the one
+    0.15 m in front of the wall (a kernel support, 0.133 m, clear of it: closer, the wall's particles
+    take their share of the fluid fraction the surface search looks for, physics/interpolation.py,
+    and a gauge 0.04 m from the wall read -0.006 m in still water and -0.15 m on average under the
+    standing wave)."""
     run = analysis.load_run(run_dir)
-    eta = run.eta(run.elevation[1]["name"])
     period = run.period
-    return [float(np.nanmax(eta[(run.time >= t) & (run.time < t + period)])
-                  - np.nanmin(eta[(run.time >= t) & (run.time < t + period)]))
-            for t in np.arange(0.0, run.record[1] - period, period)]
+    starts = np.arange(0.0, run.record[1] - period, period)
+    heights = {}
+    for key, gauge in (("paddle_gauge", run.elevation[0]), ("wall_gauge", run.elevation[1])):
+        eta = run.eta(gauge["name"])
+        heights[key] = [float(np.nanmax(eta[(run.time >= t) & (run.time < t + period)])
+                              - np.nanmin(eta[(run.time >= t) & (run.time < t + period)])) for t in starts]
+    return heights
 
 
 def damping_zone(run_dir: Path) -> dict:
+    """The zone's reflection coefficient two ways: at the wave frequency from the three gauges' first
+    harmonics over the last six periods (a regular wave has one frequency, so whole periods leave no
+    leakage between frequencies), and as the irregular-wave analysis gives it (Mansard & Funke over
+    Welch segments of 8 periods in the last 12), whose short segments add spurious reflection."""
     run = analysis.load_run(run_dir)
     names = [g["name"] for g in run.elevation]
     end = run.record[1]
     result = reflection.reflection_analysis(run, names, 8 * run.period, window=(end - 12 * run.period, end))
-    return {"kr": result["kr"], "hm0_incident": result["hm0_incident"], "hm0_reflected": result["hm0_reflected"],
+    away, towards = _incident_and_reflected(run, (end - 6 * run.period, end))
+    return {"kr_at_wave_frequency": abs(towards) / abs(away), "incident_amplitude_m": abs(away),
+            "reflected_amplitude_m": abs(towards), "kr_mansard_funke": result["kr"],
+            "hm0_incident": result["hm0_incident"], "hm0_reflected": result["hm0_reflected"],
             "band_hz": result["band"], "notes": result["notes"]}
 
 
@@ -180,8 +202,9 @@ def paddle_closed(run_dir: Path) -> dict:
             "wall_kr_seen_at_gauges": abs(closed_towards) / abs(closed_away)}
 
 
-ANALYSES = {"paddle_open": lambda run_dir: {}, "paddle_closed": paddle_closed,"second_order_1": second_order, "second_order_2": second_order, "irregular": irregular,
-            "closed": closed, "closed_absorbing": closed, "damping_zone": damping_zone}
+ANALYSES = {"second_order_1": second_order, "second_order_2": second_order, "irregular": irregular,
+            "closed": closed, "closed_absorbing": closed, "damping_zone": damping_zone,
+            "paddle_open": lambda run_dir: {}, "paddle_closed": paddle_closed}
 
 
 def main(argv=None) -> None:
