@@ -26,7 +26,7 @@ from mpisph.physics.damping import damp_velocities
 from mpisph.solver.loop import run_in_memory
 from mpisph.solver.simulation import Simulation
 from mpisph.state import FIELDS, FLUID, WALL
-from mpisph.wavemaker.absorption import ActiveAbsorber
+from mpisph.wavemaker.absorption import ActiveAbsorber, absorption_gain, absorption_reflection_coefficient
 from mpisph.wavemaker.irregular import component_frequencies
 from mpisph.wavemaker.linear import piston_height_over_stroke, wavenumber
 from mpisph.wavemaker.nearfield import evanescent_wavenumbers
@@ -311,7 +311,7 @@ def test_near_field_modes_carry_the_rest_of_the_paddle_volume():
 
 def _absorber(target=None, **kw):
     target = target or Piston(0.1, 2.0, 2.0, depth=0.7)
-    args = {"depth": 0.7, "gravity": G, "gauge_offset": 0.08, "drift_time": 10.0, "max_correction": 0.05} | kw
+    args = {"gain": math.sqrt(G / 0.7), "gauge_offset": 0.08, "drift_time": 10.0, "max_correction": 0.05} | kw
     return ActiveAbsorber(target, **args)
 
 
@@ -358,6 +358,54 @@ def test_absorber_correction_of_a_synthetic_reflected_wave():
     assert np.ptp(late) / 2 == pytest.approx(gain * a / omega, rel=0.02)
 
 
+def test_wave_period_tuning_moves_the_paddle_with_the_incoming_wave_at_its_face():
+    """absorption_tuning = "wave_period": an incoming wave of the case's period read at the gauge
+    moves the paddle by D with (H/S) D, the wave a piston radiates by Biesel's transfer function, equal
+    to the incoming amplitude, and with the phase of the wave at the paddle's face, k x_g behind the
+    gauge's; with "shallow_water" D radiates G/G0 of it in the gauge's phase. To 2% and 0.01 rad, the
+    limiter's high-passes and transient as in the synthetic test above (the same in both)."""
+    period, depth, a, dt = 2.0, 0.7, 0.01, 1e-3
+    omega = 2 * math.pi / period
+    exact_gain = absorption_gain("wave_period", period, depth, G)
+    phases = {}
+    for tuning in ("wave_period", "shallow_water"):
+        case = load_case("run/depadova_test1.toml", overrides=[parse_override("wavemaker.absorption=true"),
+                                                               parse_override(f"wavemaker.absorption_tuning={tuning}")])
+        absorber = make_wavemaker(case)
+        times, corrections = [], []
+        for n in range(1, 40001):
+            t = n * dt
+            reflected = a * math.cos(omega * t) if t >= absorber.start else 0.0
+            absorber.update(t, dt, absorber.target.elevation(t, absorber.gauge_offset) + reflected)
+            times.append(t)
+            corrections.append(absorber.correction)
+        late = slice(-4000, None)  # the last two periods
+        t, d = np.array(times[late]), np.array(corrections[late])
+        amplitude = 2 * np.mean(d * np.exp(-1j * omega * t))  # d = Re(amplitude exp(i omega t))
+        phases[tuning] = np.angle(amplitude)
+        radiated = piston_height_over_stroke(period, depth) * abs(amplitude)
+        if tuning == "wave_period":
+            assert radiated == pytest.approx(a, rel=0.02)
+        else:
+            assert radiated / a == pytest.approx(math.sqrt(G / depth) / exact_gain, rel=0.02)
+    lag = wavenumber(period, depth) * absorber.gauge_offset
+    assert (phases["shallow_water"] - phases["wave_period"]) % (2 * math.pi) == pytest.approx(lag, abs=0.01)
+
+
+def test_absorption_reflection_coefficient_of_the_gain_and_the_gauge_phase():
+    """The shallow-water gain reflects nothing of long waves (kd = 0.1: under 0.01%), 5.5% of the
+    seed's T = 2 s in 0.70 m (kd = 1.1) and 6.7% of T = 1.5 s in 0.5 m; the wave-period gain nothing;
+    a phase error phi alone tan(phi / 2)."""
+    def shallow(period, depth):
+        return absorption_reflection_coefficient(absorption_gain("shallow_water", period, depth, G), period, depth)
+    assert shallow(20.0, 0.1) < 1e-4
+    assert shallow(2.0, 0.7) == pytest.approx(0.055, abs=0.001)
+    assert shallow(1.5, 0.5) == pytest.approx(0.067, abs=0.001)
+    exact = absorption_gain("wave_period", 1.5, 0.5, G)
+    assert absorption_reflection_coefficient(exact, 1.5, 0.5) < 1e-12
+    assert absorption_reflection_coefficient(exact, 1.5, 0.5, phase_error=0.34) == pytest.approx(math.tan(0.17))
+
+
 def test_absorber_drift_limiter_returns_the_paddle_after_a_step_in_the_level():
     """A step b in the measured level (the water settling by 1 mm) is no wave: the limiter's answer is
     D(t) = -sqrt(g/d) b t e^(-t/tau), which peaks at sqrt(g/d) b tau / e and returns the paddle to its
@@ -388,8 +436,10 @@ def test_absorber_drift_limiter_bounds_the_correction():
     assert absorber.stroke == pytest.approx(0.1)  # the geometry lays the bed for the bound
 
 
-def test_absorber_state_restores_exactly_through_json():
-    first, second = _absorber(), _absorber()
+@pytest.mark.parametrize("delay", [0.0, 0.05])
+def test_absorber_state_restores_exactly_through_json(delay):
+    """A restart continues bitwise, the delayed readings of the wave-period tuning included."""
+    first, second = _absorber(delay=delay), _absorber(delay=delay)
     rng = np.random.default_rng(3)
     measured = rng.normal(0.0, 0.01, 6000)
     for n in range(1, 3001):
@@ -590,6 +640,7 @@ height = 0.03
 period = 1.0
 ramp_periods = 0.1
 absorption = true
+absorption_tuning = "wave_period"
 [damping]
 x_start = 1.0
 x_end = 1.5
@@ -612,7 +663,8 @@ def _final(run_dir):
 @pytest.mark.timeout(400)
 def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(tmp_path):
     """The absorber's gauge is read in global-id order and summed, so 1 and 2 ranks give bitwise the
-    same run; its state is in the checkpoint, so a restart continues bitwise. paddle.csv holds the
+    same run; its state (tuned to the wave period: the delayed readings too) is in the checkpoint, so
+    a restart continues bitwise. paddle.csv holds the
     target motion at the gauges' rate; the run keeps every particle and its mass."""
     case = tmp_path / "tiny.toml"
     case.write_text(TINY_FLUME)
@@ -626,6 +678,7 @@ def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(
         runs[name] = _final(tmp_path / name)
     state, fields = runs["one"]
     assert state["step"] > 400 and state["absorber"]["correction_velocity"] != 0.0
+    assert len(state["absorber"]["history"]) > 1
     for name in ("two", "restarted"):
         assert runs[name][0] == state, name
         for key in FIELDS:

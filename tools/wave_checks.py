@@ -1,10 +1,11 @@
 """The wave generation and absorption checks of docs/waves.md: run them, analyse them, print the tables.
 
-    python tools/wave_checks.py [--out runs/waves] [--ranks 2] [--only NAME,NAME]
+    python tools/wave_checks.py [--out runs/waves] [--ranks 2] [--only NAME,NAME] [--set section.key=value ...]
 
 Each check is a case file of run/ with the overrides in CHECKS (coarser spacings and shorter flumes
 than the case files, so that each runs in minutes); a check whose run directory already holds a
-finished run is reused. What each measures:
+finished run is reused. --set overrides go after each check's own (for example a finer
+particles.dx and particles.h for a resolution check, into its own --out). What each measures:
 - second_order_1, second_order_2: a regular wave H = 0.10 m, T = 2 s in 0.5 m of water on a flat
   bed, first- and second-order piston generation. Along the flat part the second harmonic is the
   bound (Stokes) wave plus, under first-order generation, a free wave at k(2 omega), so its amplitude
@@ -78,14 +79,14 @@ CHECKS = {
 }
 
 
-def run_check(name: str, out: Path, ranks: int) -> Path:
+def run_check(name: str, out: Path, ranks: int, extra_sets=()) -> Path:
     case, sets = CHECKS[name]
     run_dir = out / name
     if (run_dir / "summary.json").is_file():
         return run_dir
     cmd = [sys.executable, "-m", "mpisph", str(ROOT / case), "--out", str(run_dir), "--overwrite", "--quiet",
            "--set", f"case.name=\"{name}\""]
-    for s in sets:
+    for s in [*sets, *extra_sets]:
         cmd += ["--set", s]
     start = time.perf_counter()
     proc = subprocess.run(launch.command(ranks, cmd), capture_output=True, text=True)
@@ -212,13 +213,15 @@ def main(argv=None) -> None:
     p.add_argument("--out", default="runs/waves")
     p.add_argument("--ranks", type=int, default=2)
     p.add_argument("--only", default="")
+    p.add_argument("--set", action="append", default=[], metavar="section.key=value",
+                   help="an override for every check, after its own")
     args = p.parse_args(argv)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     names = [n for n in CHECKS if not args.only or n in args.only.split(",")]
     results = {}
     for name in names:
-        run_dir = run_check(name, out, args.ranks)
+        run_dir = run_check(name, out, args.ranks, args.set)
         results[name] = ANALYSES[name](run_dir)
         wall = json.loads((run_dir / "summary.json").read_text())["wall_time_s"]
         print(f"{name} ({wall:.0f} s on {args.ranks} ranks): {json.dumps(results[name], default=float)[:600]}",

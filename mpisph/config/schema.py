@@ -196,6 +196,12 @@ SCHEMA: dict[str, dict[str, Key]] = {
                               "(NewWave).", low=0.0, low_open=True, high=10.0),
         "absorption": _k(bool, False, "", "Active absorption at the paddle (Schaffer & Klopman 2000, as "
                          "DualSPHysics' AWAS): the paddle also moves to cancel the waves coming back to it."),
+        "absorption_tuning": _k(str, "shallow_water", "", "Absorption: shallow_water takes the gain sqrt(g/d) "
+                                "and the gauge's reading as the paddle's (AWAS), exact for long waves; "
+                                "wave_period takes the gain omega / (H/S) and delays the reading by the "
+                                "incoming wave's travel from the gauge to the paddle, both at the wave period "
+                                "(of wavemaker.period, or of tp): exact for that period in any depth.",
+                                choices=("shallow_water", "wave_period")),
         "absorption_gauge_offset": _k(float, 0.0, "m", "Absorption: distance of the elevation gauge that moves "
                                       "with the paddle from its face; 0 means the kernel support plus dx/2 "
                                       "(the nearest point the paddle's wall does not cut the kernel).",

@@ -9,9 +9,20 @@ shallow water the fluid velocity of a wave travelling towards the paddle (in -x)
 eta_measured by a gauge a small distance in front of the paddle that moves with it, eta_target the
 elevation the target motion makes there (its progressive wave and near field: motion.py). Whatever
 the correction itself radiates is part of the measured elevation too, so eta_R is the incoming wave
-alone and the paddle sends out the target wave only. The gain sqrt(g/d) is exact for long waves; for
-a wave of kd ~ 1 the exact gain is omega / (H/S), and the mismatch leaves a reflection coefficient
-|G - G0| / (G + G0) (5% for the seed's T = 2 s in 0.70 m).
+alone and the paddle sends out the target wave only. Two things make this exact only for long waves
+(absorption_tuning = "shallow_water", as AWAS):
+- the gain: a piston moving at U sends out a wave of amplitude (H/S) U / omega, so the gain that
+  cancels a wave of frequency omega is G0 = omega / (H/S), Biesel's H/S at that frequency, and any
+  other gain G leaves |G - G0| / (G + G0) reflected (5.5% of the seed's T = 2 s in 0.70 m with
+  sqrt(g/d));
+- the gauge's place: the incoming wave passes the gauge x_g before it reaches the paddle, so its
+  reading leads the water at the paddle by k x_g of phase (0.34 rad for T = 1.5 s in 0.5 m and the
+  default offset at dx = 0.04 m), and a correction of the right size but phase phi off leaves
+  |1 - exp(i phi)| / |1 + exp(i phi)| = tan(phi / 2) reflected.
+absorption_tuning = "wave_period" takes G0 and delays the reading by x_g / c, both at the wave
+period: exact for a regular wave in any depth, for an irregular sea exact at Tp only (Schaffer &
+Klopman's frequency-dependent filters are not implemented). absorption_reflection_coefficient gives
+what a gain and a phase error leave.
 
 The correction's displacement D(t) = integral of U_c is what can drift: a piston cannot absorb a
 change of the mean level (the water settling, a set-down under wave groups, a gauge's bias), and
@@ -36,14 +47,42 @@ from __future__ import annotations
 
 import math
 
+from .linear import piston_height_over_stroke, wavenumber
+
+
+def absorption_gain(tuning: str, period: float, depth: float, gravity: float) -> float:
+    """The gain G of U_c = -G eta_R: sqrt(g/d) ("shallow_water") or omega / (H/S) at period ("wave_period")."""
+    if tuning == "wave_period":
+        return 2.0 * math.pi / period / piston_height_over_stroke(period, depth, gravity)
+    return math.sqrt(gravity / depth)
+
+
+def absorption_delay(tuning: str, period: float, depth: float, gauge_offset: float, gravity: float) -> float:
+    """How long the gauge's reading is held back: 0 ("shallow_water") or the incoming wave's travel time
+    from the gauge to the paddle at the phase speed of period ("wave_period")."""
+    if tuning == "wave_period":
+        return gauge_offset * wavenumber(period, depth, gravity) * period / (2.0 * math.pi)
+    return 0.0
+
+
+def absorption_reflection_coefficient(gain: float, period: float, depth: float, phase_error: float = 0.0,
+                                      gravity: float = 9.81) -> float:
+    """What is left reflected of a wave of the given period by a correction of gain G and phase error
+    phi: |1 - a| / |1 + a|, a = (G / G0) exp(i phi), G0 = omega / (H/S)."""
+    a = gain / absorption_gain("wave_period", period, depth, gravity) * complex(math.cos(phase_error),
+                                                                                 math.sin(phase_error))
+    return abs(1.0 - a) / abs(1.0 + a)
+
 
 class ActiveAbsorber:
     """The target motion plus the absorbing correction; position, velocity and stroke as every motion."""
 
-    def __init__(self, target, depth: float, gravity: float, gauge_offset: float, drift_time: float,
-                 max_correction: float):
+    def __init__(self, target, gain: float, gauge_offset: float, drift_time: float, max_correction: float,
+                 delay: float = 0.0):
         self.target = target
-        self.gain = math.sqrt(gravity / depth)
+        self.gain = gain
+        self.delay = delay
+        self.history = []  # (t, eta_R) over the last delay, oldest first
         self.gauge_offset = gauge_offset
         self.drift_time = drift_time
         self.max_correction = max_correction
@@ -84,7 +123,7 @@ class ActiveAbsorber:
             target = self.target.elevation(t, self.gauge_offset)
             self.rest_reading = measured - target if math.isfinite(measured) else 0.0
             self.read_rest = True
-        reflected = self.reflected_elevation(t, measured)
+        reflected = self.delayed(t, self.reflected_elevation(t, measured))
         if t >= self.start:
             self.mean_reflected += dt / self.drift_time * (reflected - self.mean_reflected)
         u = -self.gain * (reflected - self.mean_reflected) - self.correction / self.drift_time
@@ -93,9 +132,23 @@ class ActiveAbsorber:
         self.correction_velocity = u
         return self.velocity(t), self.position(t)
 
+    def delayed(self, t: float, reflected: float) -> float:
+        """eta_R as it was delay ago (linear between the updates around then), 0 before the first."""
+        if self.delay <= 0.0:
+            return reflected
+        self.history.append((t, reflected))
+        then = t - self.delay
+        while len(self.history) > 1 and self.history[1][0] <= then:
+            self.history.pop(0)
+        (t0, r0), (t1, r1) = self.history[0], self.history[min(1, len(self.history) - 1)]
+        if then < t0:
+            return 0.0
+        return r0 if t1 == t0 else r0 + (r1 - r0) * (then - t0) / (t1 - t0)
+
     def state(self) -> dict:
         return {"time": self.time, "correction": self.correction, "correction_velocity": self.correction_velocity,
-                "rest_reading": self.rest_reading, "read_rest": self.read_rest, "mean_reflected": self.mean_reflected}
+                "rest_reading": self.rest_reading, "read_rest": self.read_rest, "mean_reflected": self.mean_reflected,
+                "history": [list(sample) for sample in self.history]}
 
     def restore(self, state: dict) -> None:
         self.time = float(state["time"])
@@ -104,3 +157,4 @@ class ActiveAbsorber:
         self.rest_reading = float(state["rest_reading"])
         self.read_rest = bool(state["read_rest"])
         self.mean_reflected = float(state["mean_reflected"])
+        self.history = [(float(t), float(r)) for t, r in state.get("history", [])]

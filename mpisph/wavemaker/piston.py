@@ -8,7 +8,7 @@ import math
 
 from ..errors import CaseError
 from ..physics.kernels import KERNELS
-from .absorption import ActiveAbsorber
+from .absorption import ActiveAbsorber, absorption_delay, absorption_gain
 from .focused import focused_motion
 from .irregular import irregular_motion
 from .linear import piston_height_over_stroke, piston_stroke, wavenumber
@@ -131,8 +131,9 @@ def make_absorber(case, target) -> ActiveAbsorber:
         raise CaseError(f"the absorption gauge ({offset:g} m from the paddle) is beyond half the flume; lower "
                         f"wavemaker.absorption_gauge_offset (0 places it by the kernel)")
     period = wm.tp if wm.kind in ("irregular", "focused") else wm.period
-    absorber = ActiveAbsorber(target, g.water_depth, case.physics.gravity, offset, wm.absorption_drift_periods * period,
-                              correction)
+    gain = absorption_gain(wm.absorption_tuning, period, g.water_depth, case.physics.gravity)
+    delay = absorption_delay(wm.absorption_tuning, period, g.water_depth, offset, case.physics.gravity)
+    absorber = ActiveAbsorber(target, gain, offset, wm.absorption_drift_periods * period, correction, delay)
     check_reach(absorber.stroke, case, "lower wavemaker.absorption_max_correction or the waves")
     return absorber
 
