@@ -61,18 +61,12 @@ def main(argv=None):
     p.add_argument("--set", action="append", default=[], metavar="section.key=value")
     args = p.parse_args(argv)
 
-    from mpi4py import MPI
+    from still_pairs import still_pairs
 
-    from mpisph.config import load_case
     from mpisph.physics import neighbours, rates
-    from mpisph.solver.simulation import Simulation
-    from mpisph.state import FLUID, particles_of
+    from mpisph.state import FLUID
 
-    case = load_case(args.case, overrides=args.set)
-    sim = Simulation(case, MPI.COMM_WORLD, log=lambda message: None)
-    local, n_owned, grid = sim.local_particles(sim.fields)
-    particles = particles_of(local)
-    params = sim.pair_parameters
+    _, particles, n_owned, grid, params = still_pairs(args.case, args.set)
     support = params.support * params.h
     order, column_start = neighbours.bin_by_column(particles.x, particles.z, particles.gid, grid)
     s = rates.sorted_copy(particles, order, params.rho0, params.b_coef, params.gamma, params.c0)

@@ -29,19 +29,13 @@ def main(argv=None):
     p.add_argument("--set", action="append", default=[], metavar="section.key=value")
     args = p.parse_args(argv)
 
-    from mpi4py import MPI
+    from still_pairs import still_pairs
 
-    from mpisph.config import load_case
     from mpisph.physics import rates
     from mpisph.physics.kernels import CUBIC, QUINTIC, WENDLAND, cubic_g, gaussian_g, quintic_g, wendland_g
-    from mpisph.solver.simulation import Simulation
-    from mpisph.state import particles_of
 
-    case = load_case(args.case, overrides=args.set)
-    sim = Simulation(case, MPI.COMM_WORLD, log=lambda message: None)
-    local, _, grid = sim.local_particles(sim.fields)
-    params = sim.pair_parameters
-    prepared = rates.prepare(particles_of(local), grid, params)
+    _, particles, _, grid, params = still_pairs(args.case, args.set)
+    prepared = rates.prepare(particles, grid, params)
     s = prepared.sorted
     kernel_g = {CUBIC: cubic_g, WENDLAND: wendland_g, QUINTIC: quintic_g}.get(params.kid, gaussian_g)
     h = params.h
