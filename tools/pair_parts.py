@@ -66,7 +66,7 @@ def main(argv=None):
     from mpisph.physics import neighbours, rates
     from mpisph.state import FLUID
 
-    _, particles, n_owned, grid, params = still_pairs(args.case, args.set)
+    particles, n_owned, grid, params = still_pairs(args.case, args.set)
     support = params.support * params.h
     order, column_start = neighbours.bin_by_column(particles.x, particles.z, particles.gid, grid)
     s = rates.sorted_copy(particles, order, params.rho0, params.b_coef, params.gamma, params.c0)

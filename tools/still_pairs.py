@@ -5,7 +5,7 @@ from __future__ import annotations
 
 
 def still_pairs(case_path: str, sets: list[str]):
-    """(simulation, particles, owned count, column grid, pair parameters) of the case's first step."""
+    """(particles, owned count, column grid, pair parameters) of the case's first step."""
     from mpi4py import MPI
 
     from mpisph.config import load_case, parse_override
@@ -15,4 +15,4 @@ def still_pairs(case_path: str, sets: list[str]):
     case = load_case(case_path, overrides=[parse_override(s) for s in sets])
     sim = Simulation(case, MPI.COMM_WORLD, log=lambda message: None)
     local, n_owned, grid = sim.local_particles(sim.fields)
-    return sim, particles_of(local), n_owned, grid, sim.pair_parameters
+    return particles_of(local), n_owned, grid, sim.pair_parameters

@@ -34,7 +34,7 @@ def main(argv=None):
     from mpisph.physics import rates
     from mpisph.physics.kernels import CUBIC, QUINTIC, WENDLAND, cubic_g, gaussian_g, quintic_g, wendland_g
 
-    _, particles, _, grid, params = still_pairs(args.case, args.set)
+    particles, _, grid, params = still_pairs(args.case, args.set)
     prepared = rates.prepare(particles, grid, params)
     s = prepared.sorted
     kernel_g = {CUBIC: cubic_g, WENDLAND: wendland_g, QUINTIC: quintic_g}.get(params.kid, gaussian_g)
