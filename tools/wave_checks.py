@@ -151,8 +151,8 @@ def closed(run_dir: Path) -> dict:
     heights = {}
     for key, gauge in (("paddle_gauge", run.elevation[0]), ("wall_gauge", run.elevation[1])):
         eta = run.eta(gauge["name"])
-        heights[key] = [float(np.nanmax(eta[(run.time >= t) & (run.time < t + period)])
-                              - np.nanmin(eta[(run.time >= t) & (run.time < t + period)])) for t in starts]
+        windows = [eta[(run.time >= t) & (run.time < t + period)] for t in starts]
+        heights[key] = [float(np.nanmax(w) - np.nanmin(w)) for w in windows]
     return heights
 
 
