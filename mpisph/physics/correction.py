@@ -34,11 +34,10 @@ import numpy as np
 
 from .kernels import (CUBIC, QUINTIC, WENDLAND, cubic_g, cubic_w, gaussian_g, gaussian_w, quintic_g,
                       quintic_w, wendland_g, wendland_w)
+from .vector import INNER, VECTOR
 
 FULL_SUPPORT = 0.9
 DETERMINANT_LIMIT = 0.25
-VECTOR = {"cache": True, "fastmath": True, "error_model": "numpy"}
-INNER = dict(VECTOR, inline="always")
 
 
 @nb.njit(**INNER)

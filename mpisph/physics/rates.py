@@ -26,7 +26,7 @@ from .kernels import (CUBIC, QUINTIC, WENDLAND, cubic_g, cubic_w, gaussian_g, ga
 from .terms import (artificial_viscosity, continuity, density_diffusion, momentum, pressure_coefficient,
                     shifting_divergence, shifting_gradient, signal_velocity, xsph_weight)
 from .neighbours import bin_by_column, candidate_ranges, column_reach
-from .vector import bits_float, float_bits
+from .vector import INNER, VECTOR, bits_float, float_bits
 
 # what the pair sums need of the case: kernel id and support (in h), h, the equation of state,
 # gravity, the coefficients of the optional terms (0 = off), whether boundary particles take
@@ -47,12 +47,6 @@ RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")
 
 def empty_rates(n_owned: int, shifting: bool) -> Rates:
     return Rates(*(np.empty(n_owned) for _ in RATE_NAMES), np.empty((n_owned if shifting else 0, 4)))
-
-
-# reassociation allowed: the vectorised sums need it, and they stay deterministic (see above)
-VECTOR = {"cache": True, "fastmath": True, "error_model": "numpy"}
-INNER = dict(VECTOR, inline="always")
-
 
 
 @nb.njit(**INNER)
@@ -316,18 +310,20 @@ def _traverse(fluid_sums_of, coefficients, kernel_g, kernel_w, first, last, n_ow
         out.az[i] = az - params.gravity if is_fluid else 0.0
         out.mu[i] = bits_float(mu_bits)
         pairs += received - 1 if is_fluid else received  # a fluid particle is inside its own support
-        optional_sums(kernel_g, kernel_w, a, i, is_fluid, optional, ranges, s, params, shifting, out)
+        # guarded here, not returned from early inside: an early return in the inlined body keeps Numba
+        # from pruning the reference counts of every array of s and out, on every particle
+        if optional:
+            optional_sums(kernel_g, kernel_w, a, i, is_fluid, ranges, s, params, shifting, out)
+        else:
+            out.xu[i] = 0.0
+            out.xw[i] = 0.0
     return pairs
 
 
 @nb.njit(**INNER)
-def optional_sums(kernel_g, kernel_w, a, i, is_fluid, optional, ranges, s, params, shifting, out):
-    """Sorted particle a's (owned particle i's) XSPH velocity and shifting sums into out (zero XSPH
-    velocity if neither is on)."""
-    if not optional:
-        out.xu[i] = 0.0
-        out.xw[i] = 0.0
-        return
+def optional_sums(kernel_g, kernel_w, a, i, is_fluid, ranges, s, params, shifting, out):
+    """Sorted particle a's (owned particle i's) XSPH velocity and shifting sums into out (XSPH, shifting
+    or both on)."""
     h = params.h
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h

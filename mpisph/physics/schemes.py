@@ -39,12 +39,12 @@ import numba as nb
 import numpy as np
 
 from .correction import correction_matrices
-from .rates import INNER, VECTOR, prepare, rates_of_slice, slice_sums
+from .rates import prepare, rates_of_slice, slice_sums
 from .sps import sps_stress
 from .terms import (artificial_viscosity, corrected_gradient, density_diffusion, laminar_viscosity,
                     riemann_continuity, riemann_dissipation, riemann_limiter, riemann_pressure_parts,
                     signal_velocity, sps_divergence)
-from .vector import float_bits
+from .vector import INNER, VECTOR, float_bits
 
 
 def uses_pre_pass(params) -> bool:

@@ -16,8 +16,8 @@ import numpy as np
 from ..state import FLUID
 from .kernels import CUBIC, QUINTIC, WENDLAND, cubic_w, gaussian_w, quintic_w, wendland_w
 from .neighbours import bin_by_column, candidate_ranges, column_reach
+from .vector import VECTOR
 
-VECTOR = {"cache": True, "fastmath": True, "error_model": "numpy"}
 
 
 @nb.njit(cache=True, fastmath=True, error_model="numpy", inline="always")

@@ -29,9 +29,8 @@ import numba as nb
 import numpy as np
 
 from .kernels import CUBIC, QUINTIC, WENDLAND, cubic_g, gaussian_g, quintic_g, wendland_g
+from .vector import INNER, VECTOR
 
-VECTOR = {"cache": True, "fastmath": True, "error_model": "numpy"}
-INNER = dict(VECTOR, inline="always")
 
 
 @nb.njit(**INNER)

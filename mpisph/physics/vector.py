@@ -5,6 +5,11 @@ conditions Numba's code does not meet (Numba issues 5139 and 5067), so a loop th
 |mu_ab| for the time step stays scalar. Non-negative IEEE 754 doubles order exactly as their bit
 patterns do when read as signed 64-bit integers, and an integer maximum reduction does vectorise:
 the pair loops keep the bits of the largest value and turn them back into a float at the end.
+
+VECTOR and INNER are the compile options of every vectorised pair loop: reassociation allowed, as the
+vectorised sums need it (they stay deterministic: physics/rates.py), and the division of numpy's
+error model, without which a loop that divides is not vectorised. INNER is for the small sums inlined
+into a traversal.
 """
 
 from __future__ import annotations
@@ -12,6 +17,9 @@ from __future__ import annotations
 from llvmlite import ir
 from numba import types
 from numba.extending import intrinsic
+
+VECTOR = {"cache": True, "fastmath": True, "error_model": "numpy"}
+INNER = dict(VECTOR, inline="always")
 
 
 @intrinsic
