@@ -9,6 +9,7 @@ from mpi4py import MPI
 from test_mpi import assert_same_bits, final_states
 
 from mpisph.config import load_case
+from mpisph.physics.neighbours import WINDOW_MULTIPLE
 from mpisph.physics.rates import VECTOR, empty_rates, prepare, rates_of_slice
 from mpisph.solver.simulation import Simulation
 from mpisph.state import particles_of
@@ -27,7 +28,8 @@ def test_the_pair_loop_is_vectorised():
     """LLVM turns the inner pair loops into packed double-precision instructions on vector registers,
     256-bit (ymm, AVX2) or 512-bit where the machine has AVX-512 (zmm): square roots, divisions and
     fused multiply-adds of four or eight candidates at once (the check on the generated assembly).
-    Compiled afresh, with the production options, so that it can be inspected."""
+    Compiled afresh, with the production options, so that it can be inspected. The windows are widened
+    to multiples of the lanes LLVM filled (physics/neighbours.py's guess from the CPU's name)."""
     import re
 
     case = load_case("run/still_water.toml")
@@ -41,6 +43,9 @@ def test_the_pair_loop_is_vectorised():
     assert re.search(r"vsqrtpd\s+[^\n]*%[yz]mm", asm), "no packed square root"
     assert re.search(r"vdivpd\s+[^\n]*%[yz]mm", asm), "no packed division"
     assert len(re.findall(r"vfn?m(add|sub)\d+pd\s+[^\n]*%[yz]mm", asm)) > 20, "few packed fused multiply-adds"
+    # the windows end on whole vectors of the width LLVM chose (physics/neighbours.py)
+    lanes = 8 if len(re.findall(r"vfn?m(add|sub)\d+pd\s+[^\n]*%zmm", asm)) > 20 else 4
+    assert WINDOW_MULTIPLE == lanes, f"windows widened to multiples of {WINDOW_MULTIPLE}, vectors of {lanes}"
 
 
 @pytest.mark.mpi

@@ -26,14 +26,31 @@ import numba as nb
 import numpy as np
 
 COLUMNS_PER_SUPPORT = 1
-# Windows are widened, within their column, to a multiple of this many candidates, so that LLVM's
-# vector code of the pair loops ends on whole vectors instead of a scalar tail. On AVX2 it takes 16
-# candidates an iteration, then 4 at a time, then one at a time: a window of the fluid sums took 51,
-# 70, 63, 83, 73 and 92 ns at 16, 15, 20, 22, 24 and 32 candidates, and the paper's Test 1 stepped
-# 11% faster at a multiple of 4 than of 16. On AVX-512 the pair sum takes the same time within 3% at
-# multiples of 4, 8 and 16 (tools/window_cost.py, tools/pair_parts.py, docs/performance.md). The
-# added candidates lie outside the support and contribute exactly nothing.
-WINDOW_MULTIPLE = 4
+
+
+def vector_lanes(cpu_name: str, has_avx512: bool) -> int:
+    """Doubles in the vector registers LLVM fills on this CPU: 8 where it takes 512-bit registers
+    (AVX-512 on AMD Zen 4 and later, "znver4", "znver5"), else 4 (AVX2; and Intel's AVX-512 cores,
+    for which LLVM prefers 256-bit vectors)."""
+    return 8 if has_avx512 and cpu_name.startswith("znver") else 4
+
+
+def _host_vector_lanes() -> int:
+    from llvmlite import binding
+    from numba.core import config
+
+    return vector_lanes(config.CPU_NAME or binding.get_host_cpu_name(),
+                        bool(binding.get_host_cpu_features().get("avx512f")))
+
+
+# Windows are widened, within their column, to a multiple of the vector lanes, so that LLVM's vector
+# code of the pair loops ends on whole vectors instead of a scalar tail, which costs more than the
+# added candidates (they lie outside the support and contribute exactly nothing). On AVX2 a window of
+# the fluid sums took 51, 70, 63, 83, 73 and 92 ns at 16, 15, 20, 22, 24 and 32 candidates, and Test 1
+# stepped 11% faster at a multiple of 4 than of 16; on AVX-512 (Zen 5) 16, 42, 22 and 29 ns at 8, 12,
+# 16 and 24, and a pair sum of Test 1 took 3.0 ms at a multiple of 8 against 3.5 at 4
+# (tools/window_cost.py, docs/performance.md). Numba's cache is per CPU, so is this.
+WINDOW_MULTIPLE = _host_vector_lanes()
 
 # the local part of the global column grid: columns of width column_width from x_origin; this
 # rank's columns start at global column col_lo
