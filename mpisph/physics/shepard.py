@@ -16,11 +16,10 @@ import numpy as np
 from ..state import FLUID
 from .kernels import CUBIC, QUINTIC, WENDLAND, cubic_w, gaussian_w, quintic_w, wendland_w
 from .neighbours import bin_by_column, candidate_ranges, column_reach
-from .vector import VECTOR
+from .vector import INNER, VECTOR
 
 
-
-@nb.njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+@nb.njit(**INNER)
 def _sums(kernel_w, j0, j1, xa, za, x, z, mass, volume, inv_h, inv_h2):
     """sum_b m_b W_ab and sum_b V_b W_ab over candidates j0 .. j1 - 1 (masses and volumes of boundary
     candidates are zero here, so only fluid counts)."""
@@ -35,7 +34,7 @@ def _sums(kernel_w, j0, j1, xa, za, x, z, mass, volume, inv_h, inv_h2):
     return numerator, denominator
 
 
-@nb.njit(cache=True, fastmath=True, error_model="numpy", inline="always")
+@nb.njit(**INNER)
 def _filter(kernel_w, n_owned, rho, kind, order, ranges, x, z, mass, volume, h, rho_out):
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h

@@ -32,7 +32,6 @@ from .kernels import CUBIC, QUINTIC, WENDLAND, cubic_g, gaussian_g, quintic_g, w
 from .vector import INNER, VECTOR
 
 
-
 @nb.njit(**INNER)
 def _gradient_sums(kernel_g, j0, j1, a, s, inv_h, inv_h4):
     """du/dx, du/dz, dw/dx, dw/dz of particle a's sum over candidates j0 .. j1 - 1."""
