@@ -33,7 +33,7 @@ from mpisph.wavemaker.nearfield import evanescent_wavenumbers
 from mpisph.wavemaker.piston import Piston, Still, make_wavemaker
 from mpisph.wavemaker.second_order import SecondOrderPiston, madsen_second_harmonic, stokes_second_harmonic
 from mpisph.wavemaker.series import HEADER, write_paddle_series
-from mpisph.wavemaker.spectra import SPECTRA, spectrum
+from mpisph.wavemaker.spectra import SPECTRA, pierson_moskowitz_shape, spectrum
 from mpisph.wavemaker.validity import URSELL_LIMIT, regular_wave_notes, wavemaker_notes
 
 FLUME = "run/depadova_test1_recommended.toml"  # d = 0.70 m, 29.88 m long
@@ -178,6 +178,16 @@ def test_component_frequencies_are_whole_multiples_of_df():
     f, df = component_frequencies(0.25, 1.5, 200)
     assert df == pytest.approx(0.00625)
     assert np.allclose(f, np.arange(41, 241) * 0.00625, rtol=0, atol=1e-12)
+
+
+def test_spectrum_shape_vanishes_towards_zero_frequency():
+    """exp(-5/4 (fp/f)^4) beats f^-5 as f -> 0: the shape is 0 there, never the NaN of an overflowing
+    f^-5 times an underflowed exponential; at fp it is fp^-1 exp(-5/4), exactly the formula."""
+    tp = 2.0
+    shape = pierson_moskowitz_shape(np.array([0.0, 1e-300, 1e-80, 1e-3, 0.5]), tp)
+    assert np.all(np.isfinite(shape))
+    assert np.all(shape[:4] == 0.0)
+    assert shape[4] == pytest.approx(tp * math.exp(-1.25), rel=1e-14)
 
 
 @pytest.mark.parametrize("kind", SPECTRA)

@@ -19,14 +19,19 @@ SIGMA_ABOVE_PEAK = 0.09
 SPECTRA = ("jonswap", "pierson_moskowitz")
 
 
+# (fp/f)^4 beyond which exp(-5/4 (fp/f)^4) underflows to 0 in float64 (exp(-750)): the shape is 0
+# there, and f^-5 would overflow on the way for frequencies near 0 (inf times 0, NaN)
+NEGLIGIBLE_PEAK_RATIO4 = 600.0
+
+
 def pierson_moskowitz_shape(f, tp: float) -> np.ndarray:
-    """f^-5 exp(-5/4 (fp/f)^4) fp^4: the Pierson-Moskowitz shape, 0 at f = 0."""
+    """f^-5 exp(-5/4 (fp/f)^4) fp^4: the Pierson-Moskowitz shape, 0 at f = 0 and as f -> 0."""
     f = np.asarray(f, dtype=np.float64)
     fp = 1.0 / tp
     out = np.zeros_like(f)
-    positive = f > 0
-    fr = fp / f[positive]
-    out[positive] = fp ** 4 * f[positive] ** -5 * np.exp(-1.25 * fr ** 4)
+    inside = f > fp * NEGLIGIBLE_PEAK_RATIO4 ** -0.25
+    fr = fp / f[inside]
+    out[inside] = fp ** 4 * f[inside] ** -5 * np.exp(-1.25 * fr ** 4)
     return out
 
 
