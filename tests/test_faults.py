@@ -6,6 +6,7 @@ the end of that step) or sent as real signals to one rank. Each run is a 220-par
 steps long in its own mpiexec, killed by the subprocess timeout if anything hangs.
 """
 
+import contextlib
 import json
 import os
 import re
@@ -237,30 +238,38 @@ def _rank_pids(out: Path, timeout=60.0) -> dict:
     raise AssertionError(f"the two ranks writing {out} did not appear")
 
 
+@contextlib.contextmanager
+def _stepping_run(args, out: Path, env=None):
+    """A 2-rank run of args started in the background: yields (process, {rank: pid}) once it has
+    written its first checkpoint (it is stepping), and kills it on the way out if it still runs."""
+    cmd = mpisph_command(args, ranks=2, env=env)
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        pids = _rank_pids(out)
+        deadline = time.monotonic() + 60
+        while not list((out / "checkpoints").glob("ckpt_*.h5")):
+            assert time.monotonic() < deadline and proc.poll() is None, "the run did not start stepping"
+            time.sleep(0.1)
+        yield proc, pids
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+
+
 @pytest.mark.skipif(not Path("/proc/self/environ").exists(), reason="finds the rank processes through /proc")
 @pytest.mark.timeout(300)
 def test_sigint_sent_to_one_rank_stops_both(case_file, tmp_path):
     """A real signal from outside to rank 1 only, in the middle of a long run, twice in a row as a
     batch system's SIGTERM arrives (directly and through mpiexec): still one clean stop."""
     out = tmp_path / "run"
-    cmd = mpisph_command([case_file, "--out", out, "--quiet", "--t-end", "100"], ranks=2)
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        pids = _rank_pids(out)
-        deadline = time.monotonic() + 60
-        while not list((out / "checkpoints").glob("ckpt_*.h5")):  # stepping, past the first checkpoint
-            assert time.monotonic() < deadline and proc.poll() is None, "the run did not start stepping"
-            time.sleep(0.1)
+    with _stepping_run([case_file, "--out", out, "--quiet", "--t-end", "100"], out) as (proc, pids):
         sent = time.monotonic()
         os.kill(pids[1], signal.SIGINT)
         time.sleep(0.05)
         os.kill(pids[1], signal.SIGINT)
         _, err = proc.communicate(timeout=TIMEOUT_S)
         took = time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode == 128 + signal.SIGINT, err
     (line,) = err.splitlines()
     assert line.startswith("mpisph: stopped by signal 2 at step ") and f"--restart {out}" in line
@@ -312,14 +321,8 @@ def test_a_second_signal_ends_a_run_that_cannot_stop_cleanly(case_file, tmp_path
     needs every rank at the next step), the second one ends the rank at once and mpiexec the rest."""
     out = tmp_path / "run"
     env = dict(os.environ, MPISPH_TEST_FAULT="hang:1:8")
-    cmd = mpisph_command([case_file, "--out", out, "--quiet", "--set", "run.stall_timeout=0"], ranks=2, env=env)
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
-    try:
-        pids = _rank_pids(out)
-        deadline = time.monotonic() + 60
-        while not list((out / "checkpoints").glob("ckpt_*.h5")):  # the one at step 5
-            assert time.monotonic() < deadline and proc.poll() is None, "the run did not start stepping"
-            time.sleep(0.1)
+    args = [case_file, "--out", out, "--quiet", "--set", "run.stall_timeout=0"]
+    with _stepping_run(args, out, env) as (proc, pids):  # past its checkpoint at step 5
         time.sleep(1.0)  # past step 8 (milliseconds away): rank 1 sleeps, rank 0 waits for it
         os.kill(pids[1], signal.SIGTERM)
         with pytest.raises(subprocess.TimeoutExpired):
@@ -328,10 +331,6 @@ def test_a_second_signal_ends_a_run_that_cannot_stop_cleanly(case_file, tmp_path
         os.kill(pids[1], signal.SIGTERM)
         _, err = proc.communicate(timeout=TIMEOUT_S)
         took = time.monotonic() - sent
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-            proc.communicate()
     assert proc.returncode not in (0, 128 + signal.SIGTERM), err
     assert "mpisph: signal 15 again: ending at once, without a checkpoint" in err
     assert took < FAULT_TO_END_BOUND_S

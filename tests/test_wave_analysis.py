@@ -550,3 +550,73 @@ def _beach_run(tmp_path):
 def test_bad_wave_input_is_one_line_and_exit_2(tmp_path, make_args, message):
     done = run_analysis(*make_args(tmp_path), "--out", tmp_path / "out")
     assert_bad_input_refused(done, message, tmp_path / "out")
+
+
+# -- the measured sea against the paddle's target, component by component --------------------------
+def paddle_sea(components=80, f_range=(0.25, 1.25), ramp_time=3.0):
+    """An irregular piston motion in DEPTH of water: components at whole multiples of df, random phases,
+    the amplitudes of a JONSWAP sea; it repeats after 1/df = 80 s."""
+    from mpisph.wavemaker.irregular import component_frequencies, irregular_components
+    from mpisph.wavemaker.motion import HarmonicMotion
+
+    f, df = component_frequencies(*f_range, components)
+    amplitude, phase = irregular_components(f, df, HM0, TP, GAMMA, "jonswap", 3, False)
+    return HarmonicMotion(2.0 * np.pi * f, amplitude, phase, ramp_time, DEPTH, 9.81, 1.0 / df)
+
+
+def test_the_target_itself_has_a_transfer_of_one():
+    """A gauge that reads exactly what linear theory says the paddle makes, near field included (0.5 m
+    from the paddle, where the evanescent modes of the short components are still present), sampled
+    as the solver samples: every component's ratio is 1 within 1e-3 (the linear interpolation onto
+    the nominal sample times lowers a 1.25 Hz wave by 3e-4 at most, spectra.uniform_record), wherever
+    the target holds more than 1% of the largest component's amplitude."""
+    motion = paddle_sea()
+    x, start = 0.5, 5.0
+    t = sample_times(start + motion.repeat_period + 1.0, 4)
+    eta = np.array([motion.elevation(time, x) for time in t])
+    transfer = analysis.component_transfer(t, eta, motion, x, start, RATE)
+    assert transfer.f.size == 80
+    energetic = np.abs(transfer.target) > 0.01 * np.abs(transfer.target).max()  # 70 of them; the rest is 0/0
+    assert np.abs(transfer.ratio[energetic] - 1.0).max() < 1e-3
+    for band in analysis.band_transfer(transfer, [0.25, 0.5, 0.75, 1.25]):
+        assert abs(band["amplitude"] - 1.0) < 1e-3 and abs(band["phase"]) < 1e-3
+
+
+def test_a_damped_and_delayed_sea_gives_back_its_damping_rate_and_phase():
+    """Far from the paddle (4 to 6 m: the first evanescent mode, k1 > pi / d, is down by e^-18), a sea
+    whose every component has lost exp(-mu x) of its amplitude and gained a phase dk x: each band's
+    |T| is exp(-mu x) and its phase dk x, and the damping rate from the three gauges is mu, to 1e-6
+    (uniform samples: the transform is exact but for round-off)."""
+    motion = paddle_sea()
+    mu, dk, start = 0.03, 0.05, 4.0
+    t = start + np.arange(int(motion.repeat_period * RATE) + 1) / RATE
+    gauges = {}
+    for x in (4.0, 5.0, 6.0):
+        angle = np.multiply.outer(t, motion.omega) + motion.phase - motion.wavenumber * x + dk * x
+        eta = np.cos(angle) @ (motion.wave_amplitude * math.exp(-mu * x))
+        transfer = analysis.component_transfer(t, eta, motion, x, start, RATE)
+        gauges[x] = analysis.band_transfer(transfer, [0.25, 0.6, 1.25])
+        for band in gauges[x]:
+            assert band["amplitude"] == pytest.approx(math.exp(-mu * x), rel=1e-6)
+            assert band["phase"] == pytest.approx(dk * x, abs=1e-6)
+    for k in range(2):
+        rate, error = analysis.spatial_damping([4.0, 5.0, 6.0], [gauges[x][k]["amplitude"] for x in gauges])
+        assert rate == pytest.approx(mu, rel=1e-6) and error < 1e-6
+    # a gauge reading 2% high at 5 m: the line's slope stays, its standard error shows the scatter
+    rate, error = analysis.spatial_damping([4.0, 5.0, 6.0], [math.exp(-mu * x) * (1.02 if x == 5.0 else 1.0)
+                                                             for x in (4.0, 5.0, 6.0)])
+    assert rate == pytest.approx(mu, rel=1e-6)
+    assert error == pytest.approx(math.log(1.02) / math.sqrt(3.0), rel=1e-6)
+
+
+def test_the_transfer_needs_one_whole_repeat_period_after_the_ramp():
+    motion = paddle_sea()
+    t = sample_times(60.0, 5)
+    eta = np.zeros_like(t)
+    with pytest.raises(CaseError, match="run.t_end = 84"):
+        analysis.component_transfer(t, eta, motion, 2.0, 4.0, RATE)
+    with pytest.raises(CaseError, match="after the ramp"):
+        analysis.component_transfer(t, eta, motion, 2.0, 1.0, RATE)
+    longer = sample_times(100.0, 5)
+    with pytest.raises(CaseError, match="whole number of samples"):
+        analysis.component_transfer(longer, np.zeros_like(longer), motion, 2.0, 4.0, 33.33)

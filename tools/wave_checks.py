@@ -13,7 +13,9 @@ particles.dx and particles.h for a resolution check, into its own --out). What e
   alone, flat along the flume at Stokes' amplitude.
 - irregular: a JONSWAP sea (Hm0 0.08 m, Tp 2 s, gamma 3.3) in 0.7 m of water over the paddle's whole
   repeat period; Hm0 and Tp at the gauge 2 m from the paddle against the target, and its spectrum
-  against the target within the chi-square interval of its degrees of freedom.
+  against the target within the chi-square interval of its degrees of freedom; at gauges 0.5 to 5 m
+  from the paddle the sea against the paddle's linear target band by band (mpisph.analysis.transfer),
+  and each band's spatial damping rate over the gauges from 1 m on.
 - closed, closed_absorbing: a regular wave in a flume closed by a vertical wall near resonance, with
   and without active absorption at the paddle: the height 0.3 m in front of the paddle and 0.15 m
   in front of the wall, period by period.
@@ -40,6 +42,7 @@ from mpisph import analysis
 from mpisph.analysis import harmonics, reflection, spectra
 from mpisph.parallel import launch
 from mpisph.wavemaker.linear import wavenumber
+from mpisph.wavemaker.piston import target_motion
 
 ROOT = Path(__file__).resolve().parent.parent
 QUIET = ["run.snapshot_interval=0", "run.checkpoint_interval=0", "run.progress_interval=60"]
@@ -61,12 +64,17 @@ CLOSED = ["geometry.length=2.4", "geometry.height=0.8", "geometry.water_depth=0.
           "gauges.elevation_sections=[]", "gauges.elevation_x=[0.3, 2.25]", "gauges.velocity_sections=[]",
           "gauges.profile_spacing=0", "run.t_end=30.0", *QUIET]
 IRREGULAR_BANDS_HZ = [0.25, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5]
+# the check's gauge first, then the others of the transfer along the flume, all before the damping zone
+IRREGULAR_GAUGES = [2.0, 0.5, 1.0, 3.0, 4.0, 5.0]
+# the gauges of the damping rate: from 1 m on, where the near field of the shortest components is gone
+IRREGULAR_DAMPING_FROM_M = 1.0
 CHECKS = {
     "second_order_1": ("run/second_order_flume.toml", ["wavemaker.order=1", "wavemaker.absorption=false",
                                                         *SECOND_ORDER]),
     "second_order_2": ("run/second_order_flume.toml", ["wavemaker.order=2", "wavemaker.absorption=false",
                                                         *SECOND_ORDER]),
-    "irregular": ("run/jonswap_flume.toml", [*SHORT_DEEP, "gauges.elevation_x=[2.0]", "run.t_end=168.0"]),
+    "irregular": ("run/jonswap_flume.toml", [*SHORT_DEEP, f"gauges.elevation_x={IRREGULAR_GAUGES}",
+                                             "run.t_end=168.0"]),
     "closed": ("run/depadova_test1_recommended.toml", [*CLOSED, "wavemaker.absorption=false"]),
     "closed_absorbing": ("run/depadova_test1_recommended.toml", [*CLOSED, "wavemaker.absorption=true"]),
     "paddle_open": ("run/depadova_test1_recommended.toml", [*SHORT_DEEP, *ABSORBED_WAVE]),
@@ -119,7 +127,7 @@ def second_order(run_dir: Path) -> dict:
 def irregular(run_dir: Path) -> dict:
     """Hm0, Tp and the spectrum at the 2 m gauge over the paddle's repeat period, against the target."""
     run = analysis.load_run(run_dir)
-    name = run.elevation[0]["name"]
+    name = next(g["name"] for g in run.elevation if abs(g["x_m"] - IRREGULAR_GAUGES[0]) < 1e-9)
     start = run.case.wavemaker.ramp_periods * run.case.wavemaker.tp + 4.0  # the front past 2 m
     spec = spectra.welch_spectrum(run.time, run.eta(name), 32.0, start, run.record[1], run.case.gauges.sample_rate)
     # (the 95% chi-square interval of each bin's true density, for spec.dof degrees of freedom)
@@ -136,7 +144,30 @@ def irregular(run_dir: Path) -> dict:
     return {"hm0": state["hm0"], "hm0_target": run.case.wavemaker.hm0, "tp": state["tp"],
             "tp_parabolic": state["tp_parabolic"], "tp_target": run.case.wavemaker.tp, "dof": spec.dof,
             "share_of_energetic_bins_within_95_percent_interval": float(inside), "record_s": run.record[1] - start,
-            "energy_over_target_by_band": band_ratio, "mean_level_m": float(np.nanmean(run.eta(name)[run.time >= start]))}
+            "energy_over_target_by_band": band_ratio, "mean_level_m": float(np.nanmean(run.eta(name)[run.time >= start])),
+            **transfer_along_the_flume(run, start)}
+
+
+def transfer_along_the_flume(run, start: float) -> dict:
+    """Each gauge's Hm0 and its transfer against the paddle's linear target, band by band, over the
+    repeat period from start; each band's spatial damping rate over the gauges from 1 m on."""
+    motion = target_motion(run.case)
+    rate = run.case.gauges.sample_rate
+    gauges = sorted(run.elevation, key=lambda g: g["x_m"])
+    x = [float(g["x_m"]) for g in gauges]
+    rows = []
+    for gauge in gauges:
+        transfer = analysis.component_transfer(run.time, run.eta(gauge["name"]), motion, gauge["x_m"], start, rate)
+        spec = spectra.welch_spectrum(run.time, run.eta(gauge["name"]), 32.0, start, run.record[1], rate)
+        rows.append({"x_m": float(gauge["x_m"]), "hm0": spectra.sea_state(spec)["hm0"],
+                     "bands": analysis.band_transfer(transfer, IRREGULAR_BANDS_HZ)})
+    far = [k for k, xk in enumerate(x) if xk >= IRREGULAR_DAMPING_FROM_M]
+    damping = {}
+    if len(far) >= 2:
+        for b, band in enumerate(rows[0]["bands"]):
+            rate, error = analysis.spatial_damping([x[k] for k in far], [rows[k]["bands"][b]["amplitude"] for k in far])
+            damping[f"{band['f0']:g}-{band['f1']:g} Hz"] = {"per_m": rate, "standard_error": error}
+    return {"transfer_along_the_flume": rows, "damping_by_band": damping}
 
 
 def closed(run_dir: Path) -> dict:
@@ -223,9 +254,9 @@ def main(argv=None) -> None:
     for name in names:
         run_dir = run_check(name, out, args.ranks, args.set)
         results[name] = ANALYSES[name](run_dir)
-        wall = json.loads((run_dir / "summary.json").read_text())["wall_time_s"]
-        print(f"{name} ({wall:.0f} s on {args.ranks} ranks): {json.dumps(results[name], default=float)[:600]}",
-              flush=True)
+        summary = json.loads((run_dir / "summary.json").read_text())  # of a run reused, its own ranks
+        print(f"{name} ({summary['wall_time_s']:.0f} s on {summary['ranks']} ranks): "
+              f"{json.dumps(results[name], default=float)[:600]}", flush=True)
     # merged into the checks run before, so that running them one --only at a time builds one file
     previous = out / "wave_checks.json"
     merged = json.loads(previous.read_text()) if previous.is_file() else {}

@@ -51,6 +51,7 @@ from .statistics import (
 )
 from .theory import (MCCOWAN_INDEX, flat_depth, front_arrival_time, linear_shoaling_height,
                      nonlinear_shoaling_height)
+from .transfer import ComponentTransfer, band_transfer, component_transfer, spatial_damping
 from .wave_by_wave import (
     RAYLEIGH_H13_OVER_HRMS,
     empirical_exceedance,
@@ -62,6 +63,10 @@ from .wave_by_wave import (
 from .windows import SETTLE_PERIODS, Window, steady_window
 
 __all__ = [
+    "ComponentTransfer",
+    "band_transfer",
+    "component_transfer",
+    "spatial_damping",
     "HYSTERESIS",
     "MCCOWAN_INDEX",
     "MIN_SEPARABILITY",
