@@ -165,8 +165,8 @@ def transfer_along_the_flume(run, start: float) -> dict:
     damping = {}
     if len(far) >= 2:
         for b, band in enumerate(rows[0]["bands"]):
-            rate, error = analysis.spatial_damping([x[k] for k in far], [rows[k]["bands"][b]["amplitude"] for k in far])
-            damping[f"{band['f0']:g}-{band['f1']:g} Hz"] = {"per_m": rate, "standard_error": error}
+            mu, error = analysis.spatial_damping([x[k] for k in far], [rows[k]["bands"][b]["amplitude"] for k in far])
+            damping[f"{band['f0']:g}-{band['f1']:g} Hz"] = {"per_m": mu, "standard_error": error}
     return {"transfer_along_the_flume": rows, "damping_by_band": damping}
 
 
