@@ -413,6 +413,7 @@ def test_flat_part_decay_of_a_run_ignores_the_second_harmonic(tmp_path):
 
 # -- the command ---------------------------------------------------------------------------------
 REFLECTION_GAUGES = ("section 90", "section 89.25", "section 88.2")
+REFLECTION_GAUGES_SECTIONS = (90.0, 89.25, 88.2)
 
 
 def irregular_case(sections, t_end):
@@ -620,3 +621,35 @@ def test_the_transfer_needs_one_whole_repeat_period_after_the_ramp():
     longer = sample_times(100.0, 5)
     with pytest.raises(CaseError, match="whole number of samples"):
         analysis.component_transfer(longer, np.zeros_like(longer), motion, 2.0, 4.0, 33.33)
+
+
+def test_spectra_of_an_irregular_run_write_each_components_transfer(tmp_path):
+    """--spectra on an irregular-wave run whose gauges read the paddle's own target sea (far from the
+    paddle: the near field at 4.4 m is below 1e-8 of it), written to six digits and sampled as the solver
+    samples: transfer.csv holds |T| = 1 and arg T = 0 within 1e-3 at every component above 1% of the
+    largest (interpolation onto the nominal times lowers a 2 Hz wave by 8e-4 at most). A record
+    shorter than the ramp and one repeat period (120 s here) gets a note and no transfer.csv."""
+    from mpisph.wavemaker.piston import target_motion
+
+    case = irregular_case(REFLECTION_GAUGES_SECTIONS, 200.0)
+    motion = target_motion(case)
+    run_dir = write_run(tmp_path / "run", case, lambda x, t: motion.far_field_elevation(t, x))
+    out = tmp_path / "out"
+    done = run_analysis(run_dir, "--spectra", "--segment", 40, "--out", out)
+    assert done.returncode == 0, done.stderr
+    with open(out / "transfer.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == motion.omega.size
+    for gauge in REFLECTION_GAUGES:
+        target = np.array([float(r[f"target {gauge} [m]"]) for r in rows])
+        energetic = target > 0.01 * target.max()
+        assert energetic.sum() > 100
+        assert np.abs(np.array([float(r[f"|T| {gauge}"]) for r in rows])[energetic] - 1.0).max() < 1e-3
+        assert np.abs(np.array([float(r[f"arg T {gauge} [rad]"]) for r in rows])[energetic]).max() < 1e-3
+
+    short = write_run(tmp_path / "short", irregular_case(REFLECTION_GAUGES_SECTIONS, 100.0),
+                      lambda x, t: motion.far_field_elevation(t, x))
+    done = run_analysis(short, "--spectra", "--segment", 40, "--out", tmp_path / "short_out")
+    assert done.returncode == 0, done.stderr
+    assert "note: no transfer.csv" in done.stdout + done.stderr
+    assert not (tmp_path / "short_out" / "transfer.csv").exists()

@@ -33,7 +33,7 @@ def make_parser() -> OneLineParser:
     waves = p.add_argument_group("irregular waves (one RUN_DIR; docs/wave-analysis.md)")
     waves.add_argument("--spectra", action="store_true",
                        help="spectra and wave-by-wave statistics per elevation gauge (spectra.csv, "
-                            "spectral_statistics.csv, figures)")
+                            "spectral_statistics.csv, figures; transfer.csv for an irregular-wave case)")
     waves.add_argument("--reflection", nargs=3, metavar=("G1", "G2", "G3"),
                        help="incident and reflected spectra and Kr from three gauges on a flat stretch "
                             "(names as in gauges.json), by Mansard & Funke")

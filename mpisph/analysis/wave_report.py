@@ -9,12 +9,14 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CaseError
+from ..wavemaker.piston import target_motion
 from . import wave_figures
 from .figures import slug
 from .reflection import reflection_analysis
 from .run import Run
 from .spectra import sea_state, target_spectrum, welch_spectrum
 from .tables import write_csv
+from .transfer import component_transfer
 from .wave_by_wave import wave_by_wave
 from .windows import check_window, steady_window
 
@@ -117,6 +119,34 @@ def write_reflection(result: dict, out: Path) -> list[Path]:
     return written
 
 
+def gauge_transfers(run: Run) -> tuple[list, list[str]]:
+    """Each elevation gauge's transfer against an irregular paddle's target over the record's last whole
+    repeat period (transfer.py); none, with a note, for other wavemakers or a record too short."""
+    if run.case.wavemaker.kind != "irregular":
+        return [], []
+    motion = target_motion(run.case)
+    rate = run.case.gauges.sample_rate
+    start = math.floor((run.record[1] - motion.repeat_period) * rate + 1e-6) / rate
+    if start < motion.ramp_time:
+        return [], [f"note: no transfer.csv: the record ends at {run.record[1]:.4g} s, before the ramp "
+                    f"({motion.ramp_time:g} s) and one repeat period of the paddle ({motion.repeat_period:g} s); "
+                    f"run the case to run.t_end = {math.ceil(motion.ramp_time + motion.repeat_period):g} s"]
+    return [(g, component_transfer(run.time, run.eta(g["name"]), motion, g["x_m"], start, rate))
+            for g in run.elevation], []
+
+
+def write_transfers(transfers: list, out: Path) -> list[Path]:
+    """transfer.csv: per component its frequency, then per gauge the target's amplitude, |T| and arg T."""
+    header, columns = ["f [Hz]"], [transfers[0][1].f]
+    for gauge, transfer in transfers:
+        name = gauge["name"]
+        header += [f"target {name} [m]", f"|T| {name}", f"arg T {name} [rad]"]
+        columns += [np.abs(transfer.target), np.abs(transfer.ratio), np.angle(transfer.ratio)]
+    path = out / "transfer.csv"
+    write_csv(path, header, np.column_stack(columns))
+    return [path]
+
+
 def analyse_waves(args, run: Run, make_out_dir) -> tuple[list[Path], list[str]]:
     """Everything --spectra and --reflection write (into make_out_dir(), called once all is computed
     and checked, so bad input writes nothing); returns the paths written and the lines to print."""
@@ -128,9 +158,11 @@ def analyse_waves(args, run: Run, make_out_dir) -> tuple[list[Path], list[str]]:
     if band is not None and not 0.0 <= band[0] < band[1]:
         raise CaseError(f"--band {band[0]:g} {band[1]:g}: give 0 <= F0 < F1 (Hz)")
     crossing = args.crossing or "down"
-    notes, rows, reflection = [], None, None
+    notes, rows, reflection, transfers = [], None, None, []
     if args.spectra:
         rows, notes = gauge_spectra(run, window, segment, band, crossing)
+        transfers, transfer_notes = gauge_transfers(run)
+        notes += transfer_notes
     if args.reflection:
         reflection = reflection_analysis(run, args.reflection, segment, window, band)
         notes += [f"note: {n}" for n in reflection["notes"]]
@@ -139,6 +171,8 @@ def analyse_waves(args, run: Run, make_out_dir) -> tuple[list[Path], list[str]]:
                      f"({', '.join(reflection['gauges'])})")
     out = make_out_dir()
     written = write_spectra(run, rows, crossing, out) if rows is not None else []
+    if transfers:
+        written += write_transfers(transfers, out)
     if reflection is not None:
         written += write_reflection(reflection, out)
     return written, notes
