@@ -39,10 +39,9 @@ from pathlib import Path
 import numpy as np
 
 from mpisph import analysis
-from mpisph.analysis import harmonics, reflection, spectra
+from mpisph.analysis import harmonics, reflection, spectra, wave_report
 from mpisph.parallel import launch
 from mpisph.wavemaker.linear import wavenumber
-from mpisph.wavemaker.piston import target_motion
 
 ROOT = Path(__file__).resolve().parent.parent
 QUIET = ["run.snapshot_interval=0", "run.checkpoint_interval=0", "run.progress_interval=60"]
@@ -124,11 +123,16 @@ def second_order(run_dir: Path) -> dict:
             "second_mean_over_stokes": float(second.mean() / result["stokes_bound"])}
 
 
+def record_start(run) -> float:
+    """Where the irregular check's record starts: after the ramp and the front's travel past 2 m."""
+    return run.case.wavemaker.ramp_periods * run.case.wavemaker.tp + 4.0
+
+
 def irregular(run_dir: Path) -> dict:
     """Hm0, Tp and the spectrum at the 2 m gauge over the paddle's repeat period, against the target."""
     run = analysis.load_run(run_dir)
     name = next(g["name"] for g in run.elevation if abs(g["x_m"] - IRREGULAR_GAUGES[0]) < 1e-9)
-    start = run.case.wavemaker.ramp_periods * run.case.wavemaker.tp + 4.0  # the front past 2 m
+    start = record_start(run)
     spec = spectra.welch_spectrum(run.time, run.eta(name), 32.0, start, run.record[1], run.case.gauges.sample_rate)
     # (the 95% chi-square interval of each bin's true density, for spec.dof degrees of freedom)
     state = spectra.sea_state(spec)
@@ -145,20 +149,22 @@ def irregular(run_dir: Path) -> dict:
             "tp_parabolic": state["tp_parabolic"], "tp_target": run.case.wavemaker.tp, "dof": spec.dof,
             "share_of_energetic_bins_within_95_percent_interval": float(inside), "record_s": run.record[1] - start,
             "energy_over_target_by_band": band_ratio, "mean_level_m": float(np.nanmean(run.eta(name)[run.time >= start])),
-            **transfer_along_the_flume(run, start)}
+            **transfer_along_the_flume(run)}
 
 
-def transfer_along_the_flume(run, start: float) -> dict:
+def transfer_along_the_flume(run) -> dict:
     """Each gauge's Hm0 and its transfer against the paddle's linear target, band by band, over the
-    repeat period from start; each band's spatial damping rate over the gauges from 1 m on."""
-    motion = target_motion(run.case)
-    rate = run.case.gauges.sample_rate
-    gauges = sorted(run.elevation, key=lambda g: g["x_m"])
-    x = [float(g["x_m"]) for g in gauges]
+    record's last repeat period (the check's record, 8-168 s); each band's spatial damping rate over
+    the gauges from 1 m on."""
+    transfers, notes = wave_report.gauge_transfers(run)
+    if notes:
+        sys.exit(f"mpisph: error: the irregular check: {notes[0]}")
+    transfers.sort(key=lambda item: item[0]["x_m"])
+    x = [float(gauge["x_m"]) for gauge, _ in transfers]
     rows = []
-    for gauge in gauges:
-        transfer = analysis.component_transfer(run.time, run.eta(gauge["name"]), motion, gauge["x_m"], start, rate)
-        spec = spectra.welch_spectrum(run.time, run.eta(gauge["name"]), 32.0, start, run.record[1], rate)
+    for gauge, transfer in transfers:
+        spec = spectra.welch_spectrum(run.time, run.eta(gauge["name"]), 32.0, record_start(run), run.record[1],
+                                      run.case.gauges.sample_rate)
         rows.append({"x_m": float(gauge["x_m"]), "hm0": spectra.sea_state(spec)["hm0"],
                      "bands": analysis.band_transfer(transfer, IRREGULAR_BANDS_HZ)})
     far = [k for k, xk in enumerate(x) if xk >= IRREGULAR_DAMPING_FROM_M]
