@@ -33,6 +33,7 @@ from mpisph.parallel import launch
 ROOT = Path(__file__).resolve().parent.parent
 CASE = ROOT / "run" / "depadova_test1.toml"
 DX_OVER_H = 0.022 / 0.0305
+STREAM_FUNCTION_STEPS = 30  # depth steps from section 76 to 55; each solution is exact at its depth
 
 # Every variant states all of its settings on top of the Test 1 case file, so the table does not
 # change meaning when the case file does. PAPER holds what the paper states plus SPHysics' choices
@@ -253,8 +254,8 @@ def summarise(name, run_dir: Path, window=None) -> dict:
 
 def _gauge_figures(row, run_dir, window, case, x, height, toe, sections):
     """sigma, skewness and mean level at the elevation gauges, and the height gained from section 76 to 55
-    against linear and nonlinear shoaling of section 76's height (analysis.linear_shoaling_height,
-    analysis.nonlinear_shoaling_height)."""
+    against linear, Shuto's and the stream function's shoaling of section 76's height
+    (analysis.linear_shoaling_height, nonlinear_shoaling_height, stream_function_shoaling_height)."""
     from mpisph import analysis
 
     try:
@@ -274,13 +275,16 @@ def _gauge_figures(row, run_dir, window, case, x, height, toe, sections):
         row["linear_gain_76_55"] = linear / h76 - 1.0
         nonlinear = analysis.nonlinear_shoaling_height(case, np.array([sections["55"]]), sections["76"], h76)[0]
         row["nonlinear_gain_76_55"] = nonlinear / h76 - 1.0
+        steady = analysis.stream_function_shoaling_height(case, np.array([sections["55"]]), sections["76"], h76,
+                                                          steps=STREAM_FUNCTION_STEPS)[0]
+        row["stream_function_gain_76_55"] = steady / h76 - 1.0
 
 
 def write_outputs(rows, run_dirs, out: Path, window=None):
     gauges = [f"{kind}_{n}" for n in ("76", "55", "49", "47", "45") for kind in ("sigma", "skewness")]
     keys = ["variant", "decay_per_m", "decay_first_harmonic_per_m", "k_over_linear", "flat_reflection",
             "H_reference_m", "H_section_76_m", "H_section_55_m", "H_section_49_m",
-            "gain_76_55", "linear_gain_76_55", "nonlinear_gain_76_55", "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max",
+            "gain_76_55", "linear_gain_76_55", "nonlinear_gain_76_55", "stream_function_gain_76_55", "H_max_on_slope_m", "x_of_H_max_m", "section_of_H_max",
             *[f"{g}_m" if g.startswith("sigma") else g for g in gauges], "mean_level_76_m", "mean_level_55_m",
             "steps", "wall_s", "removed",
             "below_bed", "stable"]
@@ -315,7 +319,7 @@ def write_outputs(rows, run_dirs, out: Path, window=None):
         except Exception:  # noqa: BLE001
             continue
         ax.plot(x, height, label=name)
-    from mpisph.analysis import linear_shoaling_height, nonlinear_shoaling_height
+    from mpisph.analysis import linear_shoaling_height, nonlinear_shoaling_height, stream_function_shoaling_height
 
     case = load_case(CASE)
     reference_x, toe, _ = flume_of(case)
@@ -327,6 +331,8 @@ def write_outputs(rows, run_dirs, out: Path, window=None):
             label="linear shoaling of 0.11 m (to McCowan's break)")
     ax.plot(shore, nonlinear_shoaling_height(case, shore, reference_x, 0.11), color="k", lw=1.2, ls=":",
             label="nonlinear (Shuto 1974) shoaling of 0.11 m")
+    ax.plot(shore, stream_function_shoaling_height(case, shore, reference_x, 0.11), color="k", lw=1.0, ls="-.",
+            label="stream-function shoaling of 0.11 m (to 95% of the highest wave)")
     ax.set_xlabel("x from the paddle (m)")
     ax.set_ylabel("wave height (m)")
     ax.legend(fontsize=7, ncol=2)

@@ -51,6 +51,7 @@ from .statistics import (
 )
 from .theory import (MCCOWAN_INDEX, flat_depth, front_arrival_time, linear_shoaling_height,
                      nonlinear_shoaling_height)
+from .stream_function import SteadyWave, stream_function_shoaling_height
 from .transfer import ComponentTransfer, band_transfer, component_transfer, spatial_damping
 from .wave_by_wave import (
     RAYLEIGH_H13_OVER_HRMS,
@@ -72,6 +73,7 @@ __all__ = [
     "ReflectionSpectra",
     "Run",
     "Spectrum",
+    "SteadyWave",
     "Window",
     "band_transfer",
     "breaking_point",
@@ -92,6 +94,7 @@ __all__ = [
     "individual_waves",
     "linear_shoaling_height",
     "nonlinear_shoaling_height",
+    "stream_function_shoaling_height",
     "load_run",
     "moments",
     "peak_frequency",
