@@ -22,9 +22,10 @@ so under zero mass flux (< int_0^eta (u + c) dz > = 0)
 
     F = rho c < int_0^eta (u + c)^2 dz >,
 
-the mean over a wavelength of the fixed frame's velocity squared, which for a small wave is small
-itself (c < int u^2 > - c^3 d, the same, would lose the flux to cancellation), integrated by Gauss-Legendre in z under a Fourier series of eta. For a small
-wave it is linear theory's E c_g = rho g H^2 c_g / 8. A wave that shoals over a mild slope without loss
+the mean over a wavelength, integrated by Gauss-Legendre in z under the Fourier series of eta. It is
+written with the fixed frame's velocity u + c, which is of the wave's size, because the equal form
+rho c < int u^2 dz > - rho c^3 d loses a small wave's flux to cancellation. For a small wave F is
+linear theory's E c_g = rho g H^2 c_g / 8. A wave that shoals over a mild slope without loss
 keeps F and its period (as Sakai & Battjes 1980 do with Cokelet's theory, the nonlinear shoaling
 coefficient of the Coastal Engineering Manual, II-3): `stream_function_shoaling_height` marches the
 depth down the beach and solves F(H, d) = F_0 for H at each depth.
@@ -50,7 +51,8 @@ NEWTON_TOLERANCE = 1e-12  # largest correction, in units of the depth and sqrt(g
 DEPTH_INTEGRATION_POINTS = 48  # Gauss-Legendre points in z
 PHASE_POINTS = 256  # points over a wavelength for the energy flux
 SHOALING_STEPS = 200  # depth steps of the march down the beach
-# Fenton's (1990) fit to Williams' (1981) highest waves: H_max / d against L / d. A solution within
+# Fenton's (1990) fit to Williams' (1981) highest waves: H_max / d against L / d, taken at linear
+# theory's L (shorter than the steep wave's own, so the limit errs low). A solution above
 # HIGHEST_FRACTION of it is not sought: the series converges ever more slowly there and the wave is
 # about to break.
 HIGHEST_FRACTION = 0.95
