@@ -38,16 +38,14 @@ def main(argv=None):
     prepared = rates.prepare(particles, grid, params)
     s = prepared.sorted
     kernel_g = {CUBIC: cubic_g, WENDLAND: wendland_g, QUINTIC: quintic_g}.get(params.kid, gaussian_g)
-    h = params.h
-    coefficients = (h, 1.0 / h, h ** -4, (params.support * h) ** 2, 0.01 * h * h, params.alpha,
-                    params.boundary_viscosity_factor, 0.0, 0.0)
+    constants = rates.pair_constants(params._replace(delta=0.0), None, None)
 
     @nb.njit(**rates.VECTOR)
-    def sweep(s, receivers, starts, length, coefficients):
+    def sweep(s, receivers, starts, length, constants):
         total = 0.0
         for k in range(starts.size):
-            d, fx, fz, mu, count = rates.plain_fluid_sums(kernel_g, starts[k], starts[k] + length, receivers[k], s,
-                                                          coefficients, None, None, None)
+            d, fx, fz, mu, count = rates.fluid_sums(kernel_g, starts[k], starts[k] + length, receivers[k], s,
+                                                    constants, None, None, None)
             total += d + fx + fz + mu + count
         return total
 
@@ -59,11 +57,11 @@ def main(argv=None):
     receivers, starts = receivers[keep], starts[keep]
     print(f"{args.case}: {s.x.size} particles, {receivers.size} windows a sweep")
     for length in lengths:
-        sweep(s, receivers, starts, length, coefficients)
+        sweep(s, receivers, starts, length, constants)
         best = float("inf")
         for _ in range(args.repeats):
             start = time.perf_counter()
-            sweep(s, receivers, starts, length, coefficients)
+            sweep(s, receivers, starts, length, constants)
             best = min(best, time.perf_counter() - start)
         per_window = best / receivers.size * 1e9
         print(f"{length:4d} candidates: {per_window:7.1f} ns a window, {per_window / length:5.2f} ns a candidate")

@@ -23,8 +23,10 @@ from ..state import FLUID
 from .eos import equation_of_state
 from .kernels import (CUBIC, QUINTIC, WENDLAND, cubic_g, cubic_w, gaussian_g, gaussian_w, quintic_g, quintic_w,
                       wendland_g, wendland_w)
-from .terms import (artificial_viscosity, continuity, density_diffusion, momentum, pressure_coefficient,
-                    shifting_divergence, shifting_gradient, signal_velocity, xsph_weight)
+from .terms import (artificial_viscosity, continuity, corrected_gradient, density_diffusion, laminar_viscosity,
+                    momentum, pressure_coefficient, riemann_continuity, riemann_dissipation, riemann_limiter,
+                    riemann_pressure_parts, shifting_divergence, shifting_gradient, signal_velocity,
+                    sps_divergence, xsph_weight)
 from .neighbours import bin_by_column, candidate_ranges, column_reach
 from .vector import INNER, VECTOR, bits_float, float_bits
 
@@ -50,21 +52,32 @@ def empty_rates(n_owned: int, shifting: bool) -> Rates:
 
 
 @nb.njit(**INNER)
-def fluid_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2, alpha, boundary_factor, diffusion,
-               hydrostatic_gradient):
+def fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction):
     """A fluid particle a's continuity, momentum and largest |mu| over candidates j0 .. j1 - 1.
 
     Every candidate interacts with a fluid particle; delta-SPH (diffusion, 0 = off) only between
     fluid particles, and the viscosity between fluid and boundary particles is alpha times the
     boundary factor. Candidates outside the support contribute nothing: the kernel gradient is 0
-    there; the particle itself contributes nothing either (r_aa = 0, v_aa = 0)."""
+    there; the particle itself contributes nothing either (r_aa = 0, v_aa = 0). constants are
+    pair_constants'. The levers (physics/schemes.py: riemann the limiter eta, stress the SPS
+    tau / rho^2 of the sorted particles, correction their L) are None when off; Numba decides each
+    branch on a lever being None when it compiles, so the loop holds no branch and a lever that is
+    off is absent from it."""
+    (h, inv_h, inv_h4, support2, eta2, alpha_fluid, alpha_boundary, diffusion, hydrostatic_gradient,
+     viscosity_fluid, viscosity_boundary, corrected_continuity) = constants
     xa = s.x[a]
     za = s.z[a]
     ua = s.u[a]
     wa = s.w[a]
     rhoa = s.rho[a]
     pra = s.p_over_rho2[a]
+    pa = pra * rhoa * rhoa
     ca = s.c[a]
+    tiny2 = 1e-18 * h * h  # r^2 of a's own candidate, whose pair terms all vanish, is raised to this
+    if correction is not None:
+        l_xx, l_xz, l_zz = correction[0, a], correction[1, a], correction[2, a]
+    if stress is not None:
+        tau_xx, tau_xz, tau_zz = stress[0, a], stress[1, a], stress[2, a]
     drho = 0.0
     ax = 0.0
     az = 0.0
@@ -82,13 +95,57 @@ def fluid_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2, alpha, 
         inv_r2eta = 1.0 / (r2 + eta2)
         fluid_b = s.fluid[b]
         rhob = s.rho[b]
-        drho += s.mass[b] * continuity(vdotr, g) + fluid_b * s.volume[b] * density_diffusion(
+        massb = s.mass[b]
+        prb = s.p_over_rho2[b]
+        alpha_ab = alpha_fluid * fluid_b + alpha_boundary * (1.0 - fluid_b)
+        dissipation = artificial_viscosity(alpha_ab, ca, s.c[b], rhoa, rhob, h, vdotr, inv_r2eta)
+        # the pressure term as a's share and b's
+        own = pra
+        other = prb
+        if riemann is not None:
+            inv_r = 1.0 / math.sqrt(max(r2, tiny2))
+            compression = -vdotr * inv_r  # U_L - U_R, positive when the pair approaches
+            c_bar = 0.5 * (ca + s.c[b])
+            riemann_own, riemann_other = riemann_pressure_parts(pra, prb, rhoa, rhob)
+            own += fluid_b * (riemann_own - pra)
+            other += fluid_b * (riemann_other - prb)
+            beta = riemann_limiter(riemann, compression, c_bar)
+            dissipation += fluid_b * riemann_dissipation(compression, beta, rhoa, rhob)
+        if correction is None:
+            gax = g * rx
+            gaz = g * rz
+            coefficient = pressure_coefficient(own, other) + dissipation
+            ax -= massb * momentum(coefficient, g, rx)
+            az -= massb * momentum(coefficient, g, rz)
+            continuity_ab = massb * continuity(vdotr, g)
+        else:
+            # a's share with L_a, b's with L_b (L_a for a boundary b), the dissipation with their mean
+            gax, gaz = corrected_gradient(l_xx, l_xz, l_zz, rx, rz, g)
+            gbx, gbz = corrected_gradient(l_xx + fluid_b * (correction[0, b] - l_xx),
+                                          l_xz + fluid_b * (correction[1, b] - l_xz),
+                                          l_zz + fluid_b * (correction[2, b] - l_zz), rx, rz, g)
+            half = 0.5 * dissipation
+            ax -= massb * ((own + half) * gax + (other + half) * gbx)
+            az -= massb * ((own + half) * gaz + (other + half) * gbz)
+            if corrected_continuity:
+                continuity_ab = massb * (vx * gax + vz * gaz)
+            else:
+                continuity_ab = massb * continuity(vdotr, g)
+        if riemann is not None:
+            e_dot_grad = -(rx * gax + rz * gaz) * inv_r  # e_ab . grad, e_ab = -r_ab / |r_ab| from a to b
+            pressure_jump = pa - prb * rhob * rhob
+            riemann_rate = riemann_continuity(rhoa, rhob, continuity_ab, s.volume[b], pressure_jump, c_bar,
+                                              e_dot_grad)
+            continuity_ab += fluid_b * (riemann_rate - continuity_ab)
+        drho += continuity_ab + fluid_b * s.volume[b] * density_diffusion(
             diffusion, rhoa, rhob, hydrostatic_gradient, rz, r2, g, inv_r2eta)
-        alpha_ab = alpha * (fluid_b + (1.0 - fluid_b) * boundary_factor)
-        coefficient = pressure_coefficient(pra, s.p_over_rho2[b]) + artificial_viscosity(
-            alpha_ab, ca, s.c[b], rhoa, rhob, h, vdotr, inv_r2eta)
-        ax -= s.mass[b] * momentum(coefficient, g, rx)
-        az -= s.mass[b] * momentum(coefficient, g, rz)
+        if stress is not None:
+            nu_ab = viscosity_fluid * fluid_b + viscosity_boundary * (1.0 - fluid_b)
+            laminar = laminar_viscosity(nu_ab, massb, rhoa, rhob, r2, g, inv_r2eta)
+            sps_x, sps_z = sps_divergence(massb, tau_xx + stress[0, b], tau_xz + stress[1, b],
+                                          tau_zz + stress[2, b], g * rx, g * rz)
+            ax += laminar * vx + sps_x
+            az += laminar * vz + sps_z
         mu = float_bits(signal_velocity(h, vdotr, inv_r2eta) * inside)
         mu_bits = mu if mu > mu_bits else mu_bits
         inside_count += inside
@@ -226,59 +283,58 @@ def rates_of_slice(first, last, n_owned, prepared, params, shifting, out):
     """compute_rates for the sorted particles first .. last - 1 alone. Without the GIL: threads may
     take disjoint slices at once (solver/threads.py), and as every particle's sums are its own, the
     bits do not depend on how the particles are shared out."""
+    return slice_sums(pair_constants(params, None, None), first, last, n_owned, prepared, params, shifting,
+                      out, None, None, None)
+
+
+@nb.njit(**INNER)
+def pair_constants(params, riemann, stress):
+    """What fluid_sums takes of the case, computed once a pair sum: h, 1/h, 1/h^4, the support and
+    eta^2 (0.01 h^2), the artificial viscosity's alpha between fluid particles and between fluid and
+    boundary (alpha times the boundary factor), delta-SPH's 2 delta h c0 and its hydrostatic
+    gradient rho0 g / c0^2, the laminar viscosity of the same two kinds of pair, and whether the
+    corrected gradient enters the continuity equation. The Riemann solver's dissipation replaces
+    the artificial viscosity between fluid particles, the laminar and SPS viscosity replaces it
+    everywhere."""
     h = params.h
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h
-    coefficients = (h, inv_h, inv_h2 * inv_h2, (params.support * h) ** 2, 0.01 * h * h, params.alpha,
-                    params.boundary_viscosity_factor, 2.0 * params.delta * h * params.c0,
-                    params.rho0 * params.gravity / (params.c0 * params.c0))
-    return slice_sums(plain_fluid_sums, coefficients, first, last, n_owned, prepared, params, shifting, out,
-                      None, None, None)
+    factor = params.boundary_viscosity_factor
+    alpha_fluid = 0.0 if (riemann is not None or stress is not None) else params.alpha
+    alpha_boundary = 0.0 if stress is not None else params.alpha * factor
+    return (h, inv_h, inv_h2 * inv_h2, (params.support * h) ** 2, 0.01 * h * h, alpha_fluid, alpha_boundary,
+            2.0 * params.delta * h * params.c0, params.rho0 * params.gravity / (params.c0 * params.c0),
+            params.kinematic_viscosity, params.kinematic_viscosity * factor, params.corrected_continuity)
 
 
 @nb.njit(**INNER)
-def plain_fluid_sums(kernel_g, j0, j1, a, s, coefficients, riemann, stress, correction):
-    """fluid_sums with the traversal's arguments (no levers: riemann, stress and correction are None)."""
-    h, inv_h, inv_h4, support2, eta2, alpha, boundary_factor, diffusion, hydrostatic_gradient = coefficients
-    return fluid_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2, alpha, boundary_factor,
-                      diffusion, hydrostatic_gradient)
-
-
-@nb.njit(**INNER)
-def slice_sums(fluid_sums_of, coefficients, first, last, n_owned, prepared, params, shifting, out, riemann,
-               stress, correction):
-    """The pair sums of the sorted particles first .. last - 1 with fluid_sums_of(kernel_g, j0, j1, a,
-    s, coefficients, riemann, stress, correction) as a fluid particle's sums over one window
-    (plain_fluid_sums, or physics/schemes.py's with the levers). Each kernel has its own copy of the
-    loops (the kernel is an argument of the inlined sums), so no kernel's branches sit in the loop of
+def slice_sums(constants, first, last, n_owned, prepared, params, shifting, out, riemann, stress, correction):
+    """The pair sums of the sorted particles first .. last - 1, with the levers riemann, stress and
+    correction (None when off; physics/schemes.py). Each kernel has its own copy of the loops (the
+    kernel is an argument of the inlined sums), so no kernel's branches sit in the loop of
     another."""
     order = prepared.order
     ranges = prepared.ranges
     s = prepared.sorted
     kid = params.kid
     if kid == CUBIC:
-        return _traverse(fluid_sums_of, coefficients, cubic_g, cubic_w, first, last, n_owned, order, ranges, s,
+        return _traverse(constants, cubic_g, cubic_w, first, last, n_owned, order, ranges, s,
                          params, shifting, out, riemann, stress, correction)
     if kid == WENDLAND:
-        return _traverse(fluid_sums_of, coefficients, wendland_g, wendland_w, first, last, n_owned, order, ranges,
+        return _traverse(constants, wendland_g, wendland_w, first, last, n_owned, order, ranges,
                          s, params, shifting, out, riemann, stress, correction)
     if kid == QUINTIC:
-        return _traverse(fluid_sums_of, coefficients, quintic_g, quintic_w, first, last, n_owned, order, ranges,
+        return _traverse(constants, quintic_g, quintic_w, first, last, n_owned, order, ranges,
                          s, params, shifting, out, riemann, stress, correction)
-    return _traverse(fluid_sums_of, coefficients, gaussian_g, gaussian_w, first, last, n_owned, order, ranges, s,
+    return _traverse(constants, gaussian_g, gaussian_w, first, last, n_owned, order, ranges, s,
                      params, shifting, out, riemann, stress, correction)
 
 
 @nb.njit(**INNER)
-def _traverse(fluid_sums_of, coefficients, kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params,
+def _traverse(constants, kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params,
               shifting, out, riemann, stress, correction):
     optional = shifting or params.xsph > 0.0
-    h = params.h
-    inv_h = 1.0 / h
-    inv_h2 = inv_h * inv_h
-    inv_h4 = inv_h2 * inv_h2
-    support2 = (params.support * h) ** 2
-    eta2 = 0.01 * h * h
+    h, inv_h, inv_h4, support2, eta2 = constants[0], constants[1], constants[2], constants[3], constants[4]
     pairs = 0
     for a in range(first, last):
         i = order[a]
@@ -294,8 +350,7 @@ def _traverse(fluid_sums_of, coefficients, kernel_g, kernel_w, first, last, n_ow
             j0 = ranges[a, k, 0]
             j1 = ranges[a, k, 1]
             if is_fluid:
-                d, fx, fz, m, count = fluid_sums_of(kernel_g, j0, j1, a, s, coefficients, riemann, stress,
-                                                    correction)
+                d, fx, fz, m, count = fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction)
                 ax += fx
                 az += fz
             elif params.boundary_continuity and s.fluid_before[j1] > s.fluid_before[j0]:  # else no fluid near
