@@ -269,8 +269,8 @@ def stream_function_shoaling_height(case, x, x_from: float, height_from: float,
 
 
 def _wave_of_flux(flux: float, period: float, depth: float, gravity: float, previous: SteadyWave) -> SteadyWave:
-    """The steady wave of this energy flux, period and depth, by the secant method on H from the previous
-    depth's wave scaled by linear shoaling's H ~ F^(1/2)."""
+    """The steady wave of this energy flux, period and depth, by the secant method on H, starting from the
+    previous depth's height scaled by Green's law, H ~ d^(-1/4)."""
     guess = previous.height * math.sqrt(previous.depth / depth) ** 0.5
     waves = []
     heights = [guess, guess * 1.01]
