@@ -136,10 +136,13 @@ VARIANTS.update({
     "kgc_momentum_verlet_dx_h_1.0377": BIESEL + ["physics.kernel_correction=true",
                                                  "physics.kernel_correction_continuity=false",
                                                  "integrator.scheme=\"verlet\"", "particles.h_over_dx=0.9637"],
+    # with its fluid particles out of the density band removed, as DualSPHysics does: at dx = 0.022 m
+    # the health check stops it at t = 20.95 s otherwise (docs/propagation.md)
     "kgc_momentum_mdbc_hydrostatic_verlet": BIESEL + ["physics.kernel_correction=true",
                                                       "physics.kernel_correction_continuity=false",
                                                       "boundary.kind=\"mdbc\"", "boundary.density=\"hydrostatic\"",
-                                                      "integrator.scheme=\"verlet\""],
+                                                      "integrator.scheme=\"verlet\"",
+                                                      "physics.out_of_band=\"remove\""],
     "laminar_sps": BIESEL + ["physics.viscosity=\"laminar_sps\""],
 })
 
