@@ -1,39 +1,21 @@
 """mDBC in running simulations: still water stays hydrostatic down to the bed, a short flume keeps
 its fluid and gives bitwise the same particles on 1 and 2 ranks."""
 
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 from conftest import run_mpisph
 
-from mpisph.config import load_case, parse_override
 from mpisph.io.checkpoint import load_checkpoint
-from mpisph.physics.eos import pressure
-from mpisph.solver.sampling import GaugeSampler
-from mpisph.solver.simulation import Simulation
 from mpisph.state import FLUID
 
-
-def _still_tank(kind, t_end):
-    """The still-water tank run to t_end; the pressure of every particle averaged over the last
-    second (some twelve acoustic periods 4 d / c0, and most of the slow breathing of the column),
-    the free surface from the elevation gauge at the centre over the same second."""
-    from mpi4py import MPI
-
-    case = load_case("run/still_water.toml", overrides=[parse_override(s) for s in (
-        f"boundary.kind={kind}", "geometry.boundary_layers=6", "gauges.elevation_x=[0.5]")])
-    sim = Simulation(case, MPI.COMM_WORLD, log=lambda m: None)
-    sampler = GaugeSampler(sim, None)
-    total, samples, levels = 0.0, 0, []
-    while sim.t < t_end:
-        sim.step()
-        if sim.t > t_end - 1.0 and sim.step_count % 10 == 0:
-            order = np.argsort(sim.fields["gid"])
-            total = total + pressure(sim.fields["rho"], case.physics.rho0, case.c0, case.physics.gamma)[order]
-            samples += 1
-            sampler.sample()
-            levels.append(sampler.gauge_rows[-1][1])
-    fields = {k: v[np.argsort(sim.fields["gid"])] for k, v in sim.fields.items()}
-    return case, fields, total / samples, case.geometry.water_depth + float(np.mean(levels))
+# tools/ is not a package; load the script as a module without putting tools/ on sys.path
+_spec = importlib.util.spec_from_file_location(
+    "wall_profile", Path(__file__).resolve().parent.parent / "tools" / "wall_profile.py")
+wall_profile = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(wall_profile)
 
 
 @pytest.mark.slow
@@ -41,12 +23,13 @@ def _still_tank(kind, t_end):
 def test_mdbc_keeps_still_water_hydrostatic_down_to_the_first_fluid_row():
     """With mDBC the mean pressure rises with depth at rho g (the row means' slope, fitted over the
     rows above the first, within 1% of the column's mean density times g) and the first fluid row
-    above the bed lies on that line within 1%: no pressure deficit at the wall (DBC's first row reads
-    12% low). The check uses the gradient, not rho0 g (d - z) against a nominal level: the level is
-    known only to the gauge's dx/8 (0.6% of the bottom pressure), and weak compressibility makes rho
-    1% above rho0 at the bottom of this tank. The first row settles 0.87 dx above the interface (it
-    was built dx/2 above it): less than one spacing, no gap the fluid could be said to float on."""
-    case, fields, mean_p, eta = _still_tank("mdbc", 8.0)
+    above the bed lies on that line within 1%: no pressure deficit at the wall (DBC's lowest rows read
+    9% low, tools/wall_profile.py). The check uses the gradient, not rho0 g (d - z) against a nominal
+    level: the level is known only to the gauge's dx/8 (0.6% of the bottom pressure), and weak
+    compressibility makes rho 1% above rho0 at the bottom of this tank. The first row settles 0.87 dx
+    above the interface (it was built dx/2 above it): less than one spacing, no gap the fluid could be
+    said to float on."""
+    case, fields, mean_p, eta = wall_profile.still_tank("mdbc", 8.0)
     dx, g = case.particles.dx, case.physics.gravity
     fluid = fields["kind"] == FLUID
     # away from the side walls, and below the top rows, whose kernel sums the surface truncates
