@@ -29,26 +29,14 @@ def test_mdbc_keeps_still_water_hydrostatic_down_to_the_first_fluid_row():
     compressibility makes rho 1% above rho0 at the bottom of this tank. The first row settles 0.87 dx
     above the interface (it was built dx/2 above it): less than one spacing, no gap the fluid could be
     said to float on."""
-    case, fields, mean_p, eta = wall_profile.still_tank("mdbc", 8.0)
-    dx, g = case.particles.dx, case.physics.gravity
-    fluid = fields["kind"] == FLUID
-    # away from the side walls, and below the top rows, whose kernel sums the surface truncates
-    middle = fluid & (fields["x"] > 0.2) & (fields["x"] < 0.8) & (fields["z"] < eta - 3 * case.h)
-    bottom = fields["z"][middle].min()
-    row = np.round((fields["z"] - bottom) / dx).astype(int)
-    rows = range(int(row[middle].max()) + 1)
-    z = np.array([fields["z"][middle & (row == r)].mean() for r in rows])
-    p = np.array([mean_p[middle & (row == r)].mean() for r in rows])
-    rho = fields["rho"][middle].mean()
-    slope, intercept = np.polyfit(z[1:], p[1:], 1)
-    on_the_line = (p[0] - (intercept + slope * z[0])) / p[0]
-    level_error = (p - case.physics.rho0 * g * (eta - z)) / (case.physics.rho0 * g * (eta - z))
-    print(f"mDBC: first row {z[0]:.4f} m above the interface; dp/dz = {slope:.1f} Pa/m against rho g = "
-          f"{-rho * g:.1f}; first row off the line by {on_the_line:+.4f}; against rho0 g (eta - z) by row: "
-          + " ".join(f"{e:+.4f}" for e in level_error))
-    assert slope == pytest.approx(-rho * g, rel=0.01)
-    assert abs(on_the_line) < 0.01
-    assert 0.5 * dx <= z[0] < dx
+    profile = wall_profile.wall_profile(*wall_profile.still_tank("mdbc", 8.0))
+    print(f"mDBC: first row {profile['first_row_above_interface']:.3f} dx above the interface; dp/dz = "
+          f"{profile['dp_dz_over_rho_g']:.4f} rho g; first row off the line by "
+          f"{profile['first_row_off_the_line']:+.4f}; against rho0 g (eta - z) by row: "
+          + " ".join(f"{r - 1.0:+.4f}" for r in profile["p_over_hydrostatic"]))
+    assert profile["dp_dz_over_rho_g"] == pytest.approx(1.0, rel=0.01)
+    assert abs(profile["first_row_off_the_line"]) < 0.01
+    assert 0.5 <= profile["first_row_above_interface"] < 1.0
 
 
 @pytest.mark.mpi

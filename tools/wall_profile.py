@@ -12,11 +12,12 @@ the same second, and prints, from the fluid between x = 0.2 and 0.8 m (clear of 
   boundary layer (English et al. 2022; with mDBC the builder puts that layer dx/2 behind the bed
   line, with DBC on it), and above the first layer itself;
 - the mean pressure of each of the lowest twelve rows (rows of one spacing counted from the lowest
-  fluid particle) against rho0 g (eta - z), eta the measured level. Weak compressibility puts the
-  density 0.5-1% above rho0 in the lower half of the column, and the level is known to the gauge's
-  dx/8, so a ratio within 1% of one is hydrostatic;
-- dp/dz fitted over the rows above the first up to 3h below the surface (above that the surface
-  truncates the kernel sums), against the column's mean density times g.
+  fluid particle, up to 3h below the surface: above that the surface truncates the kernel sums)
+  against rho0 g (eta - z), eta the measured level. Weak compressibility puts the density 0.5-1%
+  above rho0 in the lower half of the column, and the level is known to the gauge's dx/8, so a ratio
+  within 1% of one is hydrostatic;
+- dp/dz fitted over those rows above the first, against the column's mean density times g, and how
+  far the first row's pressure lies off that line.
 """
 
 from __future__ import annotations
@@ -56,7 +57,8 @@ def still_tank(kind: str, t_end: float):
 
 
 def wall_profile(case, fields, mean_p, level) -> dict:
-    """The first fluid row's place and the pressure by row of one spacing, as the module says."""
+    """The first fluid row's place and the pressure by row of one spacing, as the module says; also
+    how far the first row's pressure lies off the line fitted through the rows above it."""
     from mpisph.state import FLUID
 
     dx, g, rho0 = case.particles.dx, case.physics.gravity, case.physics.rho0
@@ -64,27 +66,22 @@ def wall_profile(case, fields, mean_p, level) -> dict:
     middle = (fields["x"] > 0.2) & (fields["x"] < 0.8)
     first_layer = fields["z"][~fluid & middle & (fields["z"] < 0.5 * dx)].max()
     interface = first_layer + 0.5 * dx
-    # rows of one spacing counted from the lowest fluid particle, as the lattice settles
-    below_surface = fluid & middle & (fields["z"] < level - dx)
-    bottom = fields["z"][below_surface].min()
+    # below the top rows, whose kernel sums the surface truncates; rows of one spacing counted from
+    # the lowest fluid particle, as the lattice settles
+    column = fluid & middle & (fields["z"] < level - 3.0 * case.h)
+    bottom = fields["z"][column].min()
     row_of = np.round((fields["z"] - bottom) / dx).astype(int)
-    z_rows, ratios = [], []
-    for k in range(int(row_of[below_surface].max()) + 1):
-        row = below_surface & (row_of == k)
-        if row.any():
-            z = fields["z"][row].mean()
-            z_rows.append(z)
-            ratios.append(mean_p[row].mean() / (rho0 * g * (level - z)))
-    z_rows, ratios = np.array(z_rows), np.array(ratios)
-    # dp/dz from the rows above the first, clear of the top rows, whose kernel sums the surface truncates
-    fit = (np.arange(z_rows.size) > 0) & (z_rows < level - 3.0 * case.h)
-    pressures = ratios * rho0 * g * (level - z_rows)
-    slope = np.polyfit(z_rows[fit], pressures[fit], 1)[0]
-    rho_g = fields["rho"][fluid & middle & (fields["z"] < level - 3.0 * case.h)].mean() * g
-    return {"dx": dx, "first_row_above_interface": (z_rows[0] - interface) / dx,
-            "first_row_above_first_layer": (z_rows[0] - first_layer) / dx,
-            "rows_z_above_interface": z_rows - interface, "p_over_hydrostatic": ratios,
-            "dp_dz_over_rho_g": -slope / rho_g}
+    rows = [column & (row_of == k) for k in range(int(row_of[column].max()) + 1)]
+    rows = [row for row in rows if row.any()]
+    z = np.array([fields["z"][row].mean() for row in rows])
+    p = np.array([mean_p[row].mean() for row in rows])
+    slope, intercept = np.polyfit(z[1:], p[1:], 1)
+    rho_g = fields["rho"][column].mean() * g
+    return {"dx": dx, "first_row_above_interface": (z[0] - interface) / dx,
+            "first_row_above_first_layer": (z[0] - first_layer) / dx,
+            "rows_z_above_interface": z - interface, "p_over_hydrostatic": p / (rho0 * g * (level - z)),
+            "dp_dz_over_rho_g": -slope / rho_g,
+            "first_row_off_the_line": (p[0] - (intercept + slope * z[0])) / p[0]}
 
 
 def main(argv=None):
@@ -100,8 +97,8 @@ def main(argv=None):
         print(f"{kind}: first fluid row {profile['first_row_above_interface']:.3f} dx above the interface "
               f"({profile['first_row_above_first_layer']:.3f} dx above the first boundary layer); "
               f"p / rho0 g (eta - z) by row (height above the interface in dx: ratio) {rows}; "
-              f"dp/dz over the rows above the first to 3h below the surface: "
-              f"{profile['dp_dz_over_rho_g']:.4f} rho g")
+              f"dp/dz over the rows above the first: {profile['dp_dz_over_rho_g']:.4f} rho g, the first row "
+              f"off that line by {profile['first_row_off_the_line']:+.4f}")
 
 
 if __name__ == "__main__":
