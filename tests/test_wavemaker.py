@@ -675,7 +675,8 @@ def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(
     """The absorber's gauge is read in global-id order and summed, so 1 and 2 ranks give bitwise the
     same run; its state (tuned to the wave period: the delayed readings too) is in the checkpoint, so
     a restart continues bitwise. paddle.csv holds the
-    target motion at the gauges' rate; the run keeps every particle and its mass."""
+    target motion at the gauges' rate, absorber.csv the paddle's actual motion and readings at every
+    gauge sample; the run keeps every particle and its mass."""
     case = tmp_path / "tiny.toml"
     case.write_text(TINY_FLUME)
     runs = {}
@@ -698,6 +699,24 @@ def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(
     assert rows.shape == (21, 3) and rows[-1, 0] == pytest.approx(0.4)
     # written with 9 significant digits
     assert rows[:, 1] == pytest.approx([paddle.position(t) for t in rows[:, 0]], rel=1e-8, abs=1e-15)
+    # absorber.csv: a row at every gauge sample, the same bits on 1 and 2 ranks and through the restart
+    # (which drops the rows after its checkpoint and writes them again)
+    record = (tmp_path / "one" / "absorber.csv").read_text()
+    for name in ("two", "restarted"):
+        assert (tmp_path / name / "absorber.csv").read_text() == record, name
+    header, *lines = record.splitlines()
+    assert header.split(",") == list(ActiveAbsorber.RECORD_COLUMNS)
+    absorbed = np.array([line.split(",") for line in lines], dtype=float)
+    gauge_times = np.loadtxt(tmp_path / "one" / "gauges.csv", delimiter=",", skiprows=1)[:, 0]
+    assert np.array_equal(absorbed[:, 0], gauge_times)
+    # the paddle stands at its target plus the correction, the gauge the offset in front of it (6 digits;
+    # the times' 6 decimals put the target up to 5e-7 s times its 0.1 m/s off)
+    assert absorbed[:, 1] == pytest.approx([paddle.position(t) for t in absorbed[:, 0]] + absorbed[:, 3],
+                                           rel=1e-5, abs=1e-7)
+    offset = absorbed[:, 4] - absorbed[:, 1]
+    assert offset == pytest.approx(np.full(offset.size, offset[0]), abs=1e-6) and offset[0] > 0.0
+    # after the ramp the correction takes eta_R = measured - target, held back by the tuning's delay
+    assert np.any(absorbed[:, 7] != 0.0) and np.all(absorbed[absorbed[:, 0] < 0.1, 7] == 0.0)
     summary = json.loads((tmp_path / "two" / "summary.json").read_text())
     assert summary["fluid_particles_removed"] == 0
     assert summary["mass_end_kg_per_m"] == pytest.approx(summary["mass_start_kg_per_m"], rel=1e-15)

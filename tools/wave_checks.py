@@ -40,8 +40,11 @@ import numpy as np
 
 from mpisph import analysis
 from mpisph.analysis import harmonics, reflection, spectra, wave_report
+from mpisph.io import gauge_csv
+from mpisph.io.gauge_csv import ABSORBER
 from mpisph.parallel import launch
-from mpisph.wavemaker.linear import wavenumber
+from mpisph.wavemaker.absorption import absorption_delay, absorption_gain
+from mpisph.wavemaker.linear import piston_height_over_stroke, wavenumber
 
 ROOT = Path(__file__).resolve().parent.parent
 QUIET = ["run.snapshot_interval=0", "run.checkpoint_interval=0", "run.progress_interval=60"]
@@ -234,10 +237,63 @@ def paddle_closed(run_dir: Path) -> dict:
     window = (end - 6 * closed_run.period, end)
     closed_away, closed_towards = _incident_and_reflected(closed_run, window)
     open_away, open_towards = _incident_and_reflected(open_run, window)
-    return {"window_s": window, "leaving_open": abs(open_away), "arriving_open": abs(open_towards),
-            "leaving_closed": abs(closed_away), "arriving_closed": abs(closed_towards),
-            "paddle_kr": abs(closed_away - open_away) / abs(closed_towards - open_towards),
-            "wall_kr_seen_at_gauges": abs(closed_towards) / abs(closed_away)}
+    result = {"window_s": window, "leaving_open": abs(open_away), "arriving_open": abs(open_towards),
+              "leaving_closed": abs(closed_away), "arriving_closed": abs(closed_towards),
+              "paddle_kr": abs(closed_away - open_away) / abs(closed_towards - open_towards),
+              "wall_kr_seen_at_gauges": abs(closed_towards) / abs(closed_away)}
+    if (run_dir / ABSORBER).is_file() and (open_run.path / ABSORBER).is_file():
+        result["absorber"] = absorber_budget(closed_run, open_run, window, closed_away - open_away,
+                                             closed_towards - open_towards)
+    return result
+
+
+def _absorber_harmonics(run, window) -> dict:
+    """First-harmonic complex amplitudes of absorber.csv's columns over window, and the gauge's mean x."""
+    header, data = gauge_csv.read_table(run.path / ABSORBER)
+    table = dict(zip(header, data.T))
+    t = table["time [s]"]
+    used = (t >= window[0]) & (t <= window[1])
+    first = {name: complex(harmonics.harmonic_amplitudes(t, table[name], run.period, *window, orders=(1,))[0])
+             for name in ("correction [m]", "measured eta [m]", "target eta [m]", "reflected eta [m]")}
+    first["gauge_x"] = float(table["gauge x [m]"][used].mean())
+    return first
+
+
+def absorber_budget(closed_run, open_run, window, leaving, arriving) -> dict:
+    """Where the absorbing paddle's reflection comes from, link by link, at the wave frequency, from the
+    closed run less the open one (leaving and arriving: the two waves' differences from the gauges,
+    complex, at x = 0). Each link's ratio is 1 for a paddle that absorbs exactly:
+    - reading: the eta_R the correction took, against what a perfect gauge at the absorber's gauge
+      would have read of the wave field the gauges measured, held back by the tuning's delay
+      (arriving + leaving exp(-2 i k x_g) for the wave-period delay x_g / c);
+    - correction: the correction's displacement D against -G eta_R / (i omega) (the drift limiter's
+      high-passes and its bound are the difference);
+    - paddle: the wave the correction made, leaving - arriving (a still paddle at x = 0 sends back
+      what arrives), against Biesel's i (H/S) D, the progressive wave of a piston moved by D;
+    - needed: the correction's wave that absorbs, -arriving, against i (H/S) D."""
+    period, depth = closed_run.period, closed_run.case.geometry.water_depth
+    gravity = closed_run.case.physics.gravity
+    closed, opened = _absorber_harmonics(closed_run, window), _absorber_harmonics(open_run, window)
+    k, omega = wavenumber(period, depth, gravity), 2.0 * math.pi / period
+    wm = closed_run.case.wavemaker
+    x_g = closed["gauge_x"]
+    gain = absorption_gain(wm.absorption_tuning, period, depth, gravity)
+    delay = absorption_delay(wm.absorption_tuning, period, depth, x_g, gravity)
+    held = np.exp(-1j * omega * delay)
+    ideal = (arriving * np.exp(1j * k * x_g) + leaving * np.exp(-1j * k * x_g)) * held
+    read = closed["reflected eta [m]"] - opened["reflected eta [m]"]
+    moved = closed["correction [m]"] - opened["correction [m]"]
+    made = 1j * piston_height_over_stroke(period, depth, gravity) * moved
+
+    def ratio(z):
+        return {"magnitude": abs(z), "phase_rad": float(np.angle(z))}
+
+    return {"gauge_x_m": x_g, "gain": gain, "delay_s": delay,
+            "reading_over_ideal": ratio(read / ideal),
+            "correction_over_gain_reading": ratio(moved / (-gain * read / (1j * omega))),
+            "paddle_wave_over_biesel": ratio((leaving - arriving) / made),
+            "absorbing_wave_over_biesel": ratio(-arriving / made),
+            "reading_m": abs(read), "ideal_reading_m": abs(ideal), "correction_m": abs(moved)}
 
 
 ANALYSES = {"second_order_1": second_order, "second_order_2": second_order, "irregular": irregular,

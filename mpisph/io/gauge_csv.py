@@ -1,4 +1,4 @@
-"""The gauge tables of a run directory, gauges.csv and profile.csv: one writer and one reader.
+"""The gauge tables of a run directory, gauges.csv, profile.csv and absorber.csv: one writer and one reader.
 
 Rank 0 writes them: a header of column names with units, then one row per sample, the time with 6
 decimals and every value with 6 significant digits. Rows are appended as the run goes, so a long
@@ -16,6 +16,8 @@ from ..errors import CaseError
 
 GAUGES = "gauges.csv"
 PROFILE = "profile.csv"
+ABSORBER = "absorber.csv"  # with active absorption: what the absorbing paddle read and did
+TABLES = (GAUGES, PROFILE, ABSORBER)
 TIME_DECIMALS = 6
 
 

@@ -30,7 +30,7 @@ GAUGE_DESCRIPTION = "gauges.json"
 SNAPSHOT_FIELDS = ("x", "z", "u", "w", "rho", "p", "mass", "kind", "gid")
 CHECKPOINT_FIELDS = FIELDS + ("p",)  # the full state, and p so a checkpoint reads like a snapshot
 # what a new run removes from a run directory it is allowed to reuse
-STALE = (gauge_csv.GAUGES, gauge_csv.PROFILE, SUMMARY)
+STALE = (*gauge_csv.TABLES, SUMMARY)
 
 
 def make_output_dir(out_dir: Path) -> None:
@@ -218,7 +218,7 @@ class RunOutput:
     def _refresh_tables(self) -> None:
         """Read the gauge files rank 0 keeps beside the index (read again only when complete)."""
         self._tables = {}
-        for name in (gauge_csv.GAUGES, gauge_csv.PROFILE):
+        for name in gauge_csv.TABLES:
             if (self.run_dir / name).is_file():
                 self._tables[name.removesuffix(".csv")] = gauge_csv.read_table(self.run_dir / name)
         described = self.run_dir / GAUGE_DESCRIPTION

@@ -1,7 +1,9 @@
 """Sampling the gauges: each computed by the rank owning its x, summed on rank 0, written by rank 0.
 
 Rows are kept on rank 0 and appended to gauges.csv and profile.csv every GAUGE_ROWS_PER_FLUSH
-samples (so a long run can be watched as it goes) and before every checkpoint.
+samples (so a long run can be watched as it goes) and before every checkpoint. With active absorption
+absorber.csv gets a row at each sample too: the absorbing paddle's reading and motion (every rank
+updates the absorber alike, so rank 0's is the run's).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ class GaugeSampler:
         self.run_dir = run_dir if sim.rank == 0 else None  # only rank 0 writes the tables
         self.gauge_rows: list[list[float]] = []
         self.profile_rows: list[list[float]] = []
+        self.absorber_rows: list[list[float]] = []
 
     @property
     def active(self) -> bool:
@@ -64,6 +67,8 @@ class GaugeSampler:
             self.gauge_rows.append([sim.t] + total[:ne].tolist() + total[xs.size:].tolist())
             if g.profile_x.size:
                 self.profile_rows.append([sim.t] + total[ne:xs.size].tolist())
+            if sim.absorber is not None:
+                self.absorber_rows.append(sim.absorber.record())
             if len(self.gauge_rows) >= GAUGE_ROWS_PER_FLUSH:
                 self.flush()
         sim.timers["gauges"] += time.perf_counter() - t0
@@ -76,18 +81,21 @@ class GaugeSampler:
         (self.run_dir / GAUGE_DESCRIPTION).write_text(json.dumps(self.gauges.describe(self.sim.domain.still_water),
                                                                  indent=1))
         if restart:
-            for name in (gauge_csv.GAUGES, gauge_csv.PROFILE):
+            for name in gauge_csv.TABLES:
                 gauge_csv.truncate_after(self.run_dir / name, self.sim.t)
             return
         gauge_csv.write_header(self.run_dir / gauge_csv.GAUGES, self.gauges.columns)
         if self.gauges.profile_x.size:
             header = ["time [s]"] + [f"eta x {x:.3f} m [m]" for x in self.gauges.profile_x]
             gauge_csv.write_header(self.run_dir / gauge_csv.PROFILE, header)
+        if self.sim.absorber is not None:
+            gauge_csv.write_header(self.run_dir / gauge_csv.ABSORBER, self.sim.absorber.RECORD_COLUMNS)
 
     def flush(self) -> None:
         if self.run_dir is None:
             return
-        for name, rows in ((gauge_csv.GAUGES, self.gauge_rows), (gauge_csv.PROFILE, self.profile_rows)):
+        for name, rows in ((gauge_csv.GAUGES, self.gauge_rows), (gauge_csv.PROFILE, self.profile_rows),
+                           (gauge_csv.ABSORBER, self.absorber_rows)):
             if rows:
                 gauge_csv.append_rows(self.run_dir / name, rows)
                 rows.clear()

@@ -95,6 +95,8 @@ class ActiveAbsorber:
         self.rest_reading = 0.0  # the gauge's reading in still water, m
         self.read_rest = False
         self.mean_reflected = 0.0  # the running mean m of eta_R, m
+        self.measured = 0.0  # the gauge's last reading, m (recorded in absorber.csv)
+        self.reflected = 0.0  # the last eta_R the correction took (after the delay), m
 
     def position(self, t: float) -> float:
         return self.target.position(t) + self.correction + self.correction_velocity * (t - self.time)
@@ -124,6 +126,7 @@ class ActiveAbsorber:
             self.rest_reading = measured - target if math.isfinite(measured) else 0.0
             self.read_rest = True
         reflected = self.delayed(t, self.reflected_elevation(t, measured))
+        self.measured, self.reflected = measured, reflected
         if t >= self.start:
             self.mean_reflected += dt / self.drift_time * (reflected - self.mean_reflected)
         u = -self.gain * (reflected - self.mean_reflected) - self.correction / self.drift_time
@@ -145,9 +148,23 @@ class ActiveAbsorber:
             return 0.0
         return r0 if t1 == t0 else r0 + (r1 - r0) * (then - t0) / (t1 - t0)
 
+    RECORD_COLUMNS = ("time [s]", "paddle position [m]", "paddle velocity [m/s]", "correction [m]",
+                      "gauge x [m]", "measured eta [m]", "target eta [m]", "reflected eta [m]",
+                      "mean reflected eta [m]")
+
+    def record(self) -> list[float]:
+        """One row of absorber.csv at the last update (the columns of RECORD_COLUMNS): what the gauge
+        read (less its still-water zero), what the target wave makes there, the eta_R the correction
+        took after the delay, its running mean, and where that put the paddle."""
+        t = self.time
+        return [t, self.position(t), self.velocity(t), self.correction, self.gauge_x(),
+                self.measured - self.rest_reading, self.target.elevation(t, self.gauge_offset), self.reflected,
+                self.mean_reflected]
+
     def state(self) -> dict:
         return {"time": self.time, "correction": self.correction, "correction_velocity": self.correction_velocity,
                 "rest_reading": self.rest_reading, "read_rest": self.read_rest, "mean_reflected": self.mean_reflected,
+                "measured": self.measured, "reflected": self.reflected,
                 "history": [list(sample) for sample in self.history]}
 
     def restore(self, state: dict) -> None:
@@ -157,4 +174,6 @@ class ActiveAbsorber:
         self.rest_reading = float(state["rest_reading"])
         self.read_rest = bool(state["read_rest"])
         self.mean_reflected = float(state["mean_reflected"])
+        self.measured = float(state.get("measured", 0.0))
+        self.reflected = float(state.get("reflected", 0.0))
         self.history = [(float(t), float(r)) for t, r in state.get("history", [])]
