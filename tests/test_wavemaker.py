@@ -26,7 +26,8 @@ from mpisph.physics.damping import damp_velocities
 from mpisph.solver.loop import run_in_memory
 from mpisph.solver.simulation import Simulation
 from mpisph.state import FIELDS, FLUID, WALL
-from mpisph.wavemaker.absorption import ActiveAbsorber, absorption_gain, absorption_reflection_coefficient
+from mpisph.wavemaker.absorption import (ActiveAbsorber, BandPass, Separation, absorption_gain,
+                                         absorption_reflection_coefficient)
 from mpisph.wavemaker.irregular import component_frequencies
 from mpisph.wavemaker.linear import piston_height_over_stroke, wavenumber
 from mpisph.wavemaker.nearfield import evanescent_wavenumbers
@@ -402,6 +403,64 @@ def test_wave_period_tuning_moves_the_paddle_with_the_incoming_wave_at_its_face(
     assert (phases["shallow_water"] - phases["wave_period"]) % (2 * math.pi) == pytest.approx(lag, abs=0.01)
 
 
+def test_two_gauges_read_the_incoming_wave_at_the_paddle_whatever_leaves_it():
+    """absorption_tuning = "two_gauges": a field A exp(i(omega t - k x)) + R exp(i(omega t + k x)) at the
+    case's period, read at the two still gauges, gives eta_R = Re(R exp(i omega t)), the incoming wave
+    at x = 0, for any outgoing A (zero reading for R = 0), and the paddle's displacement then radiates
+    the incoming amplitude back in antiphase, -i (H/S) D = R, but for the drift limiter's phase lead.
+    To 2e-4 of the wave once the band-pass has settled: the readings are kept 200 a period and
+    interpolated linearly, whose error is (pi/200)^2 / 2 = 1.2e-4 of it; the radiated wave to 2% and
+    0.01 rad, as for the wave_period tuning above."""
+    period, depth, dt = 2.0, 0.7, 1e-3
+    omega, k = 2 * math.pi / period, wavenumber(period, depth)
+    case = load_case("run/depadova_test1.toml", overrides=[parse_override(s) for s in (
+        "wavemaker.absorption=true", 'wavemaker.absorption_tuning="two_gauges"')])
+    for outgoing, incoming in ((0.02 * np.exp(0.7j), 0.011 * np.exp(-1.9j)), (0.02 * np.exp(0.7j), 0.0),
+                               (0.0, 0.008 * np.exp(2.5j))):
+        absorber = make_wavemaker(case)
+        x1, x2 = absorber.gauge_positions()
+        assert x1 == pytest.approx(depth) and x2 - x1 == pytest.approx(0.5 * math.pi / k)
+        errors, times, corrections = [], [], []
+        for n in range(0, 40001):
+            t = n * dt
+            wave = [(outgoing * np.exp(1j * (omega * t - k * x)) + incoming * np.exp(1j * (omega * t + k * x))).real
+                    if n else 0.0 for x in (x1, x2)]  # still water at the first reading, the gauges' zero
+            absorber.update(t, dt, wave)
+            if t > 30.0:  # the band-pass settled (its transient decays as exp(-omega t / 2 Q), 2 s here)
+                errors.append(absorber.reflected - (incoming * np.exp(1j * omega * t)).real)
+            times.append(t)
+            corrections.append(absorber.correction)
+        assert np.abs(errors).max() < 2e-4 * max(abs(outgoing), abs(incoming))
+        if incoming:
+            t, d = np.array(times[-4000:]), np.array(corrections[-4000:])
+            amplitude = 2 * np.mean(d * np.exp(-1j * omega * t))
+            radiated = 1j * piston_height_over_stroke(period, depth) * amplitude
+            assert abs(radiated) == pytest.approx(abs(incoming), rel=0.02)
+            # the drift limiter's two high-passes lead by 2 atan(1 / (omega tau))
+            lead = 2 * math.atan(1 / (omega * absorber.drift_time))
+            assert np.angle(-radiated / incoming) == pytest.approx(lead, abs=0.01)
+    assert len(absorber.history) <= 202  # a period of samples, 200 a period
+    assert absorber.record_columns[-2:] == ("second gauge x [m]", "second measured eta [m]")
+
+
+def test_the_separations_band_pass_passes_the_wave_and_damps_other_frequencies():
+    """The band-pass of the two-gauge reading: gain 1 and phase 0 at its frequency, and
+    1 / sqrt(1 + Q^2 (r - 1/r)^2) at r times it (the second-order resonator's response), to 1e-4 at
+    steps of 1e-3 of a 2 s period (the trapezoidal rule's phase error is (omega dt)^2 / 12 = 1e-6), over
+    whole periods after its transient."""
+    omega = math.pi
+    for ratio in (1.0, 1.5, 2.0, 0.5):
+        band = BandPass(omega, Separation.BAND_QUALITY)
+        t = np.arange(0, 60001) * 1e-3
+        y = np.array([band.step(ti, math.cos(ratio * omega * ti)) for ti in t])
+        late = (t >= 60.0 - 4 * 2.0 / ratio) & (t < 60.0)  # four whole periods of the input
+        response = 2 * np.mean(y[late] * np.exp(-1j * ratio * omega * t[late]))
+        expected = 1 / math.sqrt(1 + Separation.BAND_QUALITY**2 * (ratio - 1 / ratio) ** 2)
+        assert abs(response) == pytest.approx(expected, abs=1e-3)
+        if ratio == 1.0:
+            assert abs(response) == pytest.approx(1.0, abs=1e-4) and abs(np.angle(response)) < 1e-4
+
+
 def test_absorption_reflection_coefficient_of_the_gain_and_the_gauge_phase():
     """The shallow-water gain reflects nothing of long waves (kd = 0.1: under 0.01%), 5.5% of the
     seed's T = 2 s in 0.70 m (kd = 1.1) and 6.7% of T = 1.5 s in 0.5 m; the wave-period gain nothing;
@@ -514,6 +573,16 @@ BAD_INPUT = [
                               "geometry.length=12.0", "geometry.bottom_x=[0.0]", "geometry.bottom_z=[0.0]"],
      "lower wavemaker.absorption_gauge_offset"),
     ("switch-not-boolean", ['wavemaker.absorption="yes"'], "must be true or false"),
+    ("two-gauges-three-values", ["wavemaker.absorption=true", 'wavemaker.absorption_tuning="two_gauges"',
+                                 "wavemaker.absorption_gauges=[1.0, 1.5, 2.0]"], "give two x"),
+    ("two-gauges-out-of-order", ["wavemaker.absorption=true", 'wavemaker.absorption_tuning="two_gauges"',
+                                 "wavemaker.absorption_gauges=[2.0, 1.5]"], "give x1 < x2"),
+    ("two-gauges-in-the-paddles-reach", ["wavemaker.absorption=true", 'wavemaker.absorption_tuning="two_gauges"',
+                                         "wavemaker.absorption_gauges=[0.05, 1.0]"], "beyond the paddle's reach"),
+    ("two-gauges-half-a-wavelength-apart", ["wavemaker.absorption=true", 'wavemaker.absorption_tuning="two_gauges"',
+                                            "wavemaker.absorption_gauges=[1.0, 3.5]"], "space them about a quarter"),
+    ("gauges-without-two-gauges", ["wavemaker.absorption=true", "wavemaker.absorption_gauges=[1.0, 1.5]"],
+     "set the tuning or remove the gauges"),
     ("damping-start-after-end", ["damping.x_start=25.0", "damping.x_end=20.0"], "give the zone's start"),
     ("damping-beyond-the-wall", ["damping.x_start=25.0", "damping.x_end=31.0"], "end the zone at the wall"),
 ]
@@ -671,14 +740,15 @@ def _final(run_dir):
 
 @pytest.mark.mpi
 @pytest.mark.timeout(400)
-def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(tmp_path):
+@pytest.mark.parametrize("tuning", ["wave_period", "two_gauges"])
+def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(tmp_path, tuning):
     """The absorber's gauge is read in global-id order and summed, so 1 and 2 ranks give bitwise the
-    same run; its state (tuned to the wave period: the delayed readings too) is in the checkpoint, so
-    a restart continues bitwise. paddle.csv holds the
+    same run; its state (the delayed readings of either tuning too) is in the checkpoint, so a restart
+    continues bitwise. paddle.csv holds the
     target motion at the gauges' rate, absorber.csv the paddle's actual motion and readings at every
     gauge sample; the run keeps every particle and its mass."""
     case = tmp_path / "tiny.toml"
-    case.write_text(TINY_FLUME)
+    case.write_text(TINY_FLUME.replace('absorption_tuning = "wave_period"', f'absorption_tuning = "{tuning}"'))
     runs = {}
     for name, ranks, t_end in (("one", 1, 0.4), ("two", 2, 0.4), ("restarted", 2, 0.2)):
         proc = run_mpisph([case, "--out", tmp_path / name, "--t-end", t_end, "--quiet"], ranks=ranks, timeout=150)
@@ -705,7 +775,7 @@ def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(
     for name in ("two", "restarted"):
         assert (tmp_path / name / "absorber.csv").read_text() == record, name
     header, *lines = record.splitlines()
-    assert header.split(",") == list(ActiveAbsorber.RECORD_COLUMNS)
+    assert header.split(",") == list(make_wavemaker(load_case(tmp_path / "one" / "case.toml")).record_columns)
     absorbed = np.array([line.split(",") for line in lines], dtype=float)
     gauge_times = np.loadtxt(tmp_path / "one" / "gauges.csv", delimiter=",", skiprows=1)[:, 0]
     assert np.array_equal(absorbed[:, 0], gauge_times)
@@ -713,8 +783,11 @@ def test_absorbing_damped_run_is_bitwise_on_1_and_2_ranks_and_through_a_restart(
     # the times' 6 decimals put the target up to 5e-7 s times its 0.1 m/s off)
     assert absorbed[:, 1] == pytest.approx([paddle.position(t) for t in absorbed[:, 0]] + absorbed[:, 3],
                                            rel=1e-5, abs=1e-7)
-    offset = absorbed[:, 4] - absorbed[:, 1]
-    assert offset == pytest.approx(np.full(offset.size, offset[0]), abs=1e-6) and offset[0] > 0.0
+    if tuning == "two_gauges":  # the two gauges stand still, a water depth and a quarter wavelength further out
+        assert np.all(absorbed[:, 4] == 0.3) and np.all(absorbed[:, 9] > 0.3)
+    else:  # the gauge moves with the paddle
+        offset = absorbed[:, 4] - absorbed[:, 1]
+        assert offset == pytest.approx(np.full(offset.size, offset[0]), abs=1e-6) and offset[0] > 0.0
     # after the ramp the correction takes eta_R = measured - target, held back by the tuning's delay
     assert np.any(absorbed[:, 7] != 0.0) and np.all(absorbed[absorbed[:, 0] < 0.1, 7] == 0.0)
     summary = json.loads((tmp_path / "two" / "summary.json").read_text())
@@ -739,6 +812,8 @@ def test_any_in_range_wave_keys_give_a_motion_or_a_case_error(kind, data):
             value = data.draw(st.sampled_from(spec.choices))
         elif spec.type is int:
             value = data.draw(st.integers(int(spec.low), int(min(spec.high, 3000))))
+        elif spec.type is list:  # the two-gauge absorber's x, any count, order and place
+            value = data.draw(st.lists(st.floats(0.0, 20.0), max_size=3))
         else:
             low = spec.low + (1e-6 if spec.low_open else 0.0)
             value = data.draw(st.one_of(st.floats(low, spec.high), st.floats(low, min(spec.high, 3.0))))

@@ -248,13 +248,20 @@ def paddle_closed(run_dir: Path) -> dict:
 
 
 def _absorber_harmonics(run, window) -> dict:
-    """First-harmonic complex amplitudes of absorber.csv's columns over window, and the gauge's mean x."""
+    """First-harmonic complex amplitudes a (y ~ Re(a exp(i omega t))) of absorber.csv's columns over
+    window, each fitted beside a mean and a linear trend: the correction drifts by centimetres over a
+    window, which would leak some 10% into a plain Fourier coefficient; and the gauge's mean x."""
     header, data = gauge_csv.read_table(run.path / ABSORBER)
     table = dict(zip(header, data.T))
     t = table["time [s]"]
     used = (t >= window[0]) & (t <= window[1])
-    first = {name: complex(harmonics.harmonic_amplitudes(t, table[name], run.period, *window, orders=(1,))[0])
-             for name in ("correction [m]", "measured eta [m]", "target eta [m]", "reflected eta [m]")}
+    tw = t[used]
+    omega = 2.0 * math.pi / run.period
+    basis = np.column_stack([np.ones_like(tw), tw - tw.mean(), np.cos(omega * tw), -np.sin(omega * tw)])
+    first = {}
+    for name in ("correction [m]", "measured eta [m]", "target eta [m]", "reflected eta [m]"):
+        coefficients = np.linalg.lstsq(basis, table[name][used], rcond=None)[0]
+        first[name] = complex(coefficients[2], coefficients[3])
     first["gauge_x"] = float(table["gauge x [m]"][used].mean())
     return first
 
@@ -265,7 +272,8 @@ def absorber_budget(closed_run, open_run, window, leaving, arriving) -> dict:
     complex, at x = 0). Each link's ratio is 1 for a paddle that absorbs exactly:
     - reading: the eta_R the correction took, against what a perfect gauge at the absorber's gauge
       would have read of the wave field the gauges measured, held back by the tuning's delay
-      (arriving + leaving exp(-2 i k x_g) for the wave-period delay x_g / c);
+      (arriving + leaving exp(-2 i k x_g) for the wave-period delay x_g / c), or against the arriving
+      wave alone for the two still gauges' separation;
     - correction: the correction's displacement D against -G eta_R / (i omega) (the drift limiter's
       high-passes and its bound are the difference);
     - paddle: the wave the correction made, leaving - arriving (a still paddle at x = 0 sends back
@@ -279,8 +287,10 @@ def absorber_budget(closed_run, open_run, window, leaving, arriving) -> dict:
     x_g = closed["gauge_x"]
     gain = absorption_gain(wm.absorption_tuning, period, depth, gravity)
     delay = absorption_delay(wm.absorption_tuning, period, depth, x_g, gravity)
-    held = np.exp(-1j * omega * delay)
-    ideal = (arriving * np.exp(1j * k * x_g) + leaving * np.exp(-1j * k * x_g)) * held
+    if wm.absorption_tuning == "two_gauges":  # the separation reads the arriving wave at x = 0 alone
+        ideal = arriving
+    else:
+        ideal = (arriving * np.exp(1j * k * x_g) + leaving * np.exp(-1j * k * x_g)) * np.exp(-1j * omega * delay)
     read = closed["reflected eta [m]"] - opened["reflected eta [m]"]
     moved = closed["correction [m]"] - opened["correction [m]"]
     made = 1j * piston_height_over_stroke(period, depth, gravity) * moved

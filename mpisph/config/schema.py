@@ -200,8 +200,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                 "and the gauge's reading as the paddle's (AWAS), exact for long waves; "
                                 "wave_period takes the gain omega / (H/S) and delays the reading by the "
                                 "incoming wave's travel from the gauge to the paddle, both at the wave period "
-                                "(of wavemaker.period, or of tp): exact for that period in any depth.",
-                                choices=("shallow_water", "wave_period")),
+                                "(of wavemaker.period, or of tp): exact for that period in any depth; "
+                                "two_gauges takes that gain and reads the incoming wave at two still gauges "
+                                "(absorption_gauges), separated from the outgoing one at the wave period.",
+                                choices=("shallow_water", "wave_period", "two_gauges")),
+        "absorption_gauges": _k(list, [], "m", "Absorption with two_gauges: x of the two still gauges from the "
+                                "paddle's rest position, nearer first; empty means one water depth out and a "
+                                "quarter wavelength further.", item=float),
         "absorption_gauge_offset": _k(float, 0.0, "m", "Absorption: distance of the elevation gauge that moves "
                                       "with the paddle from its face; 0 means the kernel support plus dx/2 "
                                       "(the nearest point the paddle's wall does not cut the kernel).",

@@ -89,7 +89,7 @@ class GaugeSampler:
             header = ["time [s]"] + [f"eta x {x:.3f} m [m]" for x in self.gauges.profile_x]
             gauge_csv.write_header(self.run_dir / gauge_csv.PROFILE, header)
         if self.sim.absorber is not None:
-            gauge_csv.write_header(self.run_dir / gauge_csv.ABSORBER, self.sim.absorber.RECORD_COLUMNS)
+            gauge_csv.write_header(self.run_dir / gauge_csv.ABSORBER, self.sim.absorber.record_columns)
 
     def flush(self) -> None:
         if self.run_dir is None:

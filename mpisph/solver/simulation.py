@@ -171,7 +171,7 @@ class Simulation:
         if self.damping is not None:
             self._damp(f, dt)
         if self.absorber is not None:
-            self.absorber.update(self.t, dt, self.paddle_elevation())
+            self.absorber.update(self.t, dt, self.absorber_elevations())
         self.move_paddle(f, self.t)
         self._remove_escaped()
         self.fields = self.decomp.migrate_step(self.fields, self.step_count)
@@ -204,24 +204,24 @@ class Simulation:
             f["x"][paddle] = f["x_rest"][paddle] + self.wavemaker.position(t)
             f["u"][paddle] = self.wavemaker.velocity(t)
 
-    def paddle_elevation(self) -> float:
-        """The elevation at the absorber's gauge in front of the paddle, on every rank: computed by the
-        rank owning its x over its particles and ghosts, taken in global-id order so that any rank
-        count adds them up alike, and summed (NaN where the vertical holds no water)."""
+    def absorber_elevations(self) -> np.ndarray:
+        """The elevations at the absorber's gauges, on every rank: each computed by the rank owning its
+        x over its particles and ghosts, taken in global-id order so that any rank count adds them up
+        alike, and summed (NaN where the vertical holds no water)."""
         t0 = time.perf_counter()
         local, _, _ = self.local_particles(self.fields)
-        gauge = np.array([self.absorber.gauge_x()])
-        eta = 0.0
-        if self.decomp.mine(gauge)[0]:
-            near = np.flatnonzero((local["kind"] == FLUID) & (np.abs(local["x"] - gauge[0]) < self.support))
+        gauges = np.array(self.absorber.gauge_positions())
+        eta = np.zeros(gauges.size)
+        for i in np.flatnonzero(self.decomp.mine(gauges)):
+            near = np.flatnonzero((local["kind"] == FLUID) & (np.abs(local["x"] - gauges[i]) < self.support))
             near = near[np.argsort(local["gid"][near])]
             out = np.empty(1)
-            surface_elevations(gauge, self.domain.bed(gauge), local["x"][near], local["z"][near], local["rho"][near],
-                               local["mass"][near], local["kind"][near], self.kernel.kid, self.h, self.kernel.support,
-                               self.case.particles.dx, out)
-            eta = out[0] - self.domain.still_water
+            surface_elevations(gauges[i:i + 1], self.domain.bed(gauges[i:i + 1]), local["x"][near], local["z"][near],
+                               local["rho"][near], local["mass"][near], local["kind"][near], self.kernel.kid, self.h,
+                               self.kernel.support, self.case.particles.dx, out)
+            eta[i] = out[0] - self.domain.still_water
         self.timers["gauges"] += time.perf_counter() - t0
-        return float(self.decomp.sum([eta])[0])
+        return self.decomp.sum(eta)
 
     def _damp(self, f, dt):
         """The damping zone's reduction (physics/damping.py), on the velocities of both of the Verlet

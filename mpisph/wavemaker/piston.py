@@ -8,7 +8,7 @@ import math
 
 from ..errors import CaseError
 from ..physics.kernels import KERNELS
-from .absorption import ActiveAbsorber, absorption_delay, absorption_gain
+from .absorption import ActiveAbsorber, Separation, absorption_delay, absorption_gain
 from .focused import focused_motion
 from .irregular import irregular_motion
 from .linear import piston_height_over_stroke, piston_stroke, wavenumber
@@ -133,9 +133,47 @@ def make_absorber(case, target) -> ActiveAbsorber:
     period = wm.tp if wm.kind in ("irregular", "focused") else wm.period
     gain = absorption_gain(wm.absorption_tuning, period, g.water_depth, case.physics.gravity)
     delay = absorption_delay(wm.absorption_tuning, period, g.water_depth, offset, case.physics.gravity)
-    absorber = ActiveAbsorber(target, gain, offset, wm.absorption_drift_periods * period, correction, delay)
+    separation = separation_gauges(case, period, target.stroke + 2.0 * correction)
+    absorber = ActiveAbsorber(target, gain, offset, wm.absorption_drift_periods * period, correction, delay,
+                              separation)
     check_reach(absorber.stroke, case, "lower wavemaker.absorption_max_correction or the waves")
     return absorber
+
+
+# a gauge spacing whose k (x2 - x1) is this close to a multiple of pi divides the separation by
+# nearly 0 (sin below 0.3: the reading's noise amplified more than 1.7 times)
+MIN_SEPARATION_SINE = 0.3
+
+
+def separation_gauges(case, period: float, reach: float) -> Separation | None:
+    """The two still gauges of absorption_tuning = "two_gauges" (None for the other tunings); CaseError
+    if they are not two, not in order, within the paddle's reach or beyond half the flume, or spaced
+    near a multiple of half the wavelength."""
+    wm, g = case.wavemaker, case.geometry
+    if wm.absorption_tuning != "two_gauges":
+        if wm.absorption_gauges:
+            raise CaseError(f"wavemaker.absorption_gauges is for absorption_tuning = 'two_gauges', not "
+                            f"'{wm.absorption_tuning}'; set the tuning or remove the gauges")
+        return None
+    k = wavenumber(period, g.water_depth, case.physics.gravity)
+    if not wm.absorption_gauges:
+        x1 = g.water_depth
+        x2 = x1 + 0.5 * math.pi / k
+    elif len(wm.absorption_gauges) == 2:
+        x1, x2 = wm.absorption_gauges
+    else:
+        raise CaseError(f"wavemaker.absorption_gauges holds {len(wm.absorption_gauges)} values; give two x "
+                        f"(m from the paddle's rest position), or none for the default")
+    nearest = 0.5 * reach + KERNELS[case.particles.kernel].support * case.h
+    if not nearest < x1 < x2 < 0.5 * g.length:
+        raise CaseError(f"wavemaker.absorption_gauges = [{x1:g}, {x2:g}] m: give x1 < x2, x1 beyond the "
+                        f"paddle's reach and kernel ({nearest:.3g} m) and x2 within half the flume "
+                        f"({0.5 * g.length:g} m)")
+    if abs(math.sin(k * (x2 - x1))) < MIN_SEPARATION_SINE:
+        raise CaseError(f"wavemaker.absorption_gauges = [{x1:g}, {x2:g}] m are {x2 - x1:g} m apart, near a "
+                        f"multiple of half the wavelength ({math.pi / k:.3g} m), where they cannot tell the "
+                        f"waves apart; space them about a quarter wavelength ({0.5 * math.pi / k:.3g} m)")
+    return Separation(x1, x2, period, g.water_depth, case.physics.gravity)
 
 
 def make_wavemaker(case):
