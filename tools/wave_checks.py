@@ -23,7 +23,8 @@ particles.dx and particles.h for a resolution check, into its own --out). What e
   its reflection coefficient from three gauges, at the wave frequency and by Mansard & Funke (1980).
 - paddle_open, paddle_closed: that wave generated with active absorption, in front of the damping
   zone and in the same flume closed by a wall: the paddle's own reflection coefficient from three
-  gauges in front of it, the difference of the two runs (paddle_closed's docstring).
+  gauges in front of it, the difference of the two runs (paddle_closed's docstring), and from the
+  runs' absorber.csv where that reflection comes from, link by link (absorber_budget).
 """
 
 from __future__ import annotations

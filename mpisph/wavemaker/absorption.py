@@ -193,9 +193,9 @@ class ActiveAbsorber:
             history.pop(0)
         if t < self.start:
             return 0.0
-        latest = (t, self.measured, self.second)
-        eta_1 = _interpolated(history, latest, t - sep.delay_1, 1)
-        eta_2 = _interpolated(history, latest, t - sep.delay_2, 2)
+        samples = history if history[-1][0] == t else history + [(t, self.measured, self.second)]
+        eta_1 = _interpolated(samples, t - sep.delay_1, 1)
+        eta_2 = _interpolated(samples, t - sep.delay_2, 2)
         return sep.band.step(t, (eta_1 - eta_2) * sep.scale)
 
     def delayed(self, t: float, reflected: float) -> float:
@@ -258,10 +258,9 @@ class ActiveAbsorber:
         self.history = [tuple(float(v) for v in sample) for sample in state.get("history", [])]
 
 
-def _interpolated(history, latest, when: float, column: int) -> float:
-    """A reading of `column` at time `when`, linear between the samples of history (and the latest
-    reading after them) around it; the oldest before them."""
-    samples = history if history[-1][0] == latest[0] else history + [latest]
+def _interpolated(samples, when: float, column: int) -> float:
+    """A reading of `column` at time `when`, linear between the samples (t, eta_1, eta_2) around it,
+    oldest first; the oldest before them."""
     if when <= samples[0][0]:
         return samples[0][column]
     lo, hi = 0, len(samples) - 1
