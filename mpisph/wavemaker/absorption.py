@@ -119,7 +119,7 @@ class ActiveAbsorber:
         self.second = 0.0  # the second gauge's last reading, m
         self.read_rest = False
         self.mean_reflected = 0.0  # the running mean m of eta_R, m
-        self.measured = 0.0  # the gauge's last reading, m (recorded in absorber.csv)
+        self.measured = 0.0  # the (first) gauge's last reading less its zero, m (recorded in absorber.csv)
         self.reflected = 0.0  # the last eta_R the correction took (after the delay), m
 
     def position(self, t: float) -> float:
@@ -163,7 +163,7 @@ class ActiveAbsorber:
                 self.rest_reading = measured - target if math.isfinite(measured) else 0.0
                 self.read_rest = True
             reflected = self.delayed(t, self.reflected_elevation(t, measured))
-            self.measured = measured
+            self.measured = measured - self.rest_reading
         self.reflected = reflected
         if t >= self.start:
             self.mean_reflected += dt / self.drift_time * (reflected - self.mean_reflected)
@@ -226,8 +226,7 @@ class ActiveAbsorber:
         after the delay, its running mean, where that put the paddle; and the second still gauge."""
         t = self.time
         x = self.gauge_x()
-        measured = self.measured if self.separation is not None else self.measured - self.rest_reading
-        row = [t, self.position(t), self.velocity(t), self.correction, x, measured,
+        row = [t, self.position(t), self.velocity(t), self.correction, x, self.measured,
                self.target.elevation(t, x if self.separation is not None else self.gauge_offset), self.reflected,
                self.mean_reflected]
         if self.separation is not None:
