@@ -75,14 +75,13 @@ def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run, scheme
 
 @pytest.mark.timeout(400)
 @pytest.mark.parametrize("lever", ["physics.riemann=true", 'physics.viscosity="laminar_sps"',
-                                   "physics.kernel_correction=true", 'physics.pair_precision="float32"'])
+                                   "physics.kernel_correction=true"])
 def test_dam_break_with_each_scheme_lever_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run, lever):
     """The low-dissipation levers (docs/schemes.md) keep every field bitwise independent of the rank
     count: the SPS stress and the correction matrix are computed for every local particle over its own
     windows, and with either the halo reaches a support further, so that every ghost an owned
     particle meets has its whole neighbourhood on the rank (without it the correction's
-    2-rank run differs). The float32 pair terms too: their positions are relative to the global
-    grid's column edges. Symplectic steps with shifting and rebalancing, as above."""
+    2-rank run differs). Symplectic steps with shifting and rebalancing, as above."""
     common = ["run/dam_break.toml", "--t-end", "0.05", "--set", "particles.dx=0.01", "--set",
               "physics.shifting=2", "--set", lever, "--set", "decomposition.rebalance_interval=50", "--set",
               "decomposition.imbalance_threshold=0.0", "--quiet"]

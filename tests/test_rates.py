@@ -109,36 +109,3 @@ def test_a_random_cloud_of_fluid_and_boundary_particles():
         received = (r < support) & (fluid[:n_owned, None] | fluid[None, :])
         received[np.arange(n_owned), np.arange(n_owned)] = False
         assert directed == received.sum()
-
-
-@pytest.mark.parametrize("kernel", KERNELS)
-@pytest.mark.parametrize("lever", ["physics.delta=0.1", "physics.kernel_correction=true", "physics.riemann=true",
-                                   'physics.viscosity="laminar_sps"'])
-def test_the_float32_pair_terms_agree_with_float64(kernel, lever):
-    """physics.pair_precision = "float32": the same pair terms in float32 (positions relative to each
-    column's edge), the window sums in float32 and a particle's sum over its windows in float64. A
-    float32 term is its float64 value to a few eps32 = 6e-8 of its size; a window's sum of N ~ 30
-    terms of up to ten times the field's RMS then errs by at most N * 10 * eps32 ~ 2e-5 of the RMS,
-    and the tolerance is 1e-4 of it. Where the field cancels to nearly nothing (still water's
-    density rate) its RMS is that of the rounding itself, so the flowing state is the one compared.
-    A pair that lies within float32's rounding of the support's edge may count on one side and not
-    the other: the pair counts agree to 1e-4, and a particle's largest mu (all but a thousandth of them)
-    and the largest of all to 1e-4."""
-    from mpisph.physics.schemes import compute_scheme_rates
-
-    sim, particles, n_owned, grid = _flume_state(kernel, True, lever)
-    params = sim.pair_parameters
-    double, single = empty_rates(n_owned, False), empty_rates(n_owned, False)
-    pairs_double = compute_scheme_rates(n_owned, particles, grid, params, False, double, "float64")
-    pairs_single = compute_scheme_rates(n_owned, particles, grid, params, False, single, "float32")
-    assert abs(pairs_single - pairs_double) <= 1e-4 * pairs_double
-    for name in ("drho", "ax", "az"):
-        a, b = getattr(single, name), getattr(double, name)
-        scale = np.sqrt(np.mean(b * b))
-        error = np.abs(a - b).max() / scale
-        assert error < 1e-4, f"{name}: {error:.2e} of the RMS"
-        assert error > 1e-12, f"{name}: the float32 loop gave float64's bits"  # it did run in float32
-    # a particle's largest mu_ab changes wholly where its largest pair sits at the support's edge
-    off = ~np.isclose(single.mu, double.mu, rtol=1e-4, atol=1e-4 * double.mu.max())
-    assert off.mean() < 1e-3, f"{off.sum()} of {off.size} particles' largest mu"
-    assert abs(single.mu.max() / double.mu.max() - 1) < 1e-4  # what the time step takes

@@ -4,14 +4,13 @@ import os
 from pathlib import Path
 
 import numba
-import numpy as np
 import pytest
 from mpi4py import MPI
 from test_mpi import assert_same_bits, final_states
 
-from mpisph.config import load_case, parse_override
-from mpisph.physics.neighbours import WINDOW_MULTIPLE, bin_by_column
-from mpisph.physics.rates import VECTOR, empty_rates, prepare, prepare_single, rates_of_slice
+from mpisph.config import load_case
+from mpisph.physics.neighbours import WINDOW_MULTIPLE
+from mpisph.physics.rates import VECTOR, empty_rates, prepare, rates_of_slice
 from mpisph.solver.simulation import Simulation
 from mpisph.state import particles_of
 
@@ -49,34 +48,6 @@ def test_the_pair_loop_is_vectorised():
     assert WINDOW_MULTIPLE == lanes, f"windows widened to multiples of {WINDOW_MULTIPLE}, vectors of {lanes}"
 
 
-@pytest.mark.skipif("avx2" not in _cpu_flags(), reason="the packed-instruction check is for AVX2 machines")
-def test_the_float32_pair_loop_is_vectorised_on_twice_the_lanes():
-    """With physics.pair_precision = "float32" the pair loops are packed single-precision instructions
-    (square roots as packed reciprocal square roots, divisions as packed reciprocals, under fast-math)
-    on twice float64's lanes, which is what its windows are widened to (physics/rates.py
-    prepare_single)."""
-    import re
-
-    case = load_case("run/still_water.toml", overrides=[parse_override('physics.pair_precision="float32"')])
-    sim = Simulation(case, MPI.COMM_WORLD, log=lambda m: None)
-    local, n_owned, grid = sim.local_particles(sim.fields)
-    prepared = prepare_single(particles_of(local), grid, sim.pair_parameters)
-    options = {k: v for k, v in VECTOR.items() if k != "cache"}
-    compiled = numba.njit(nogil=True, **options)(rates_of_slice.py_func)
-    compiled(0, prepared.order.size, n_owned, prepared, sim.pair_parameters, False, empty_rates(n_owned, False))
-    asm = compiled.inspect_asm(compiled.signatures[0])
-    wide = "zmm" if WINDOW_MULTIPLE == 8 else "ymm"
-    assert re.search(rf"v(r)?sqrt(14)?ps\s+[^\n]*%{wide}", asm), f"no packed square root on {wide}"
-    assert re.search(rf"v(rcp(14)?|div)ps\s+[^\n]*%{wide}", asm), f"no packed division on {wide}"
-    assert len(re.findall(rf"vfn?m(add|sub)\d+ps\s+[^\n]*%{wide}", asm)) > 20, "few packed fused multiply-adds"
-    # every window a whole number of vectors, unless it already holds its whole column
-    _, column_start = bin_by_column(local["x"], local["z"], local["gid"], grid)
-    j0, j1 = prepared.ranges[:, :, 0].ravel(), prepared.ranges[:, :, 1].ravel()
-    column = np.searchsorted(column_start, j0, "right") - 1
-    whole = (j0 == column_start[column]) & (j1 == column_start[np.minimum(column + 1, column_start.size - 1)])
-    assert np.all(((j1 - j0) % (2 * WINDOW_MULTIPLE) == 0) | whole)
-
-
 @pytest.mark.mpi
 @pytest.mark.timeout(400)
 @pytest.mark.parametrize("case", [["run/dam_break.toml", "--set", "particles.dx=0.01", "--t-end", "0.05"],
@@ -86,16 +57,8 @@ def test_the_float32_pair_loop_is_vectorised_on_twice_the_lanes():
                                    "geometry.bottom_z=[0.0, 0.0, 0.2]", "--set", "gauges.elevation_sections=[]",
                                    "--set", "gauges.velocity_sections=[]", "--set", "gauges.elevation_x=[1.0]",
                                    "--set", "gauges.profile_spacing=0", "--set", "run.snapshot_interval=0",
-                                   "--set", "run.checkpoint_interval=0", "--t-end", "0.5"],
-                                  ["run/depadova_test1_recommended.toml", "--set", "particles.dx=0.04",
-                                   "--set", "particles.h_over_dx=1.6667", "--set", "geometry.length=4.0",
-                                   "--set", "geometry.bottom_x=[0.0, 2.0, 4.0]", "--set",
-                                   "geometry.bottom_z=[0.0, 0.0, 0.2]", "--set", "gauges.elevation_sections=[]",
-                                   "--set", "gauges.velocity_sections=[]", "--set", "gauges.elevation_x=[1.0]",
-                                   "--set", "gauges.profile_spacing=0", "--set", "run.snapshot_interval=0",
-                                   "--set", "run.checkpoint_interval=0", "--set", 'physics.pair_precision="float32"',
-                                   "--t-end", "0.5"]],
-                         ids=["dam_break", "short_flume", "short_flume_float32"])
+                                   "--set", "run.checkpoint_interval=0", "--t-end", "0.5"]],
+                         ids=["dam_break", "short_flume"])
 def test_one_and_two_threads_give_the_same_bits(tmp_path, mpisph_run, case):
     """MPISPH_THREADS=2 shares each pair sum's particles out to two threads; every particle's sums
     are its own, so the final state is bitwise what one thread gives, every field."""

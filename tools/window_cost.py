@@ -38,14 +38,14 @@ def main(argv=None):
     prepared = rates.prepare(particles, grid, params)
     s = prepared.sorted
     kernel_g = {CUBIC: cubic_g, WENDLAND: wendland_g, QUINTIC: quintic_g}.get(params.kid, gaussian_g)
-    constants = rates.pair_constants(params._replace(delta=0.0), None, None, s.x)
+    constants = rates.pair_constants(params._replace(delta=0.0), None, None)
 
     @nb.njit(**rates.VECTOR)
     def sweep(s, receivers, starts, length, constants):
         total = 0.0
         for k in range(starts.size):
             d, fx, fz, mu, count = rates.fluid_sums(kernel_g, starts[k], starts[k] + length, receivers[k], s,
-                                                    0.0, constants, None, None, None)
+                                                    constants, None, None, None)
             total += d + fx + fz + mu + count
         return total
 

@@ -128,10 +128,6 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "kernel_correction_continuity": _k(bool, True, "", "With kernel_correction: the corrected gradient "
                                            "in the continuity equation too (true), or in the momentum "
                                            "equation alone (false; docs/schemes.md)."),
-        "pair_precision": _k(str, "float64", "", "The precision of the pair terms: float64, or float32 "
-                             "with positions relative to each neighbour column's edge and float64 sums, "
-                             "as DualSPHysics computes them; the state, the integration and the output "
-                             "stay float64 (docs/performance.md).", choices=("float64", "float32")),
     },
     "boundary": {
         "kind": _k(str, "dbc", "", "Wall, bed and paddle treatment: the paper's dynamic boundary particles "

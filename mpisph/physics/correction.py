@@ -34,23 +34,22 @@ import numpy as np
 
 from .kernels import (CUBIC, QUINTIC, WENDLAND, cubic_g, cubic_w, gaussian_g, gaussian_w, quintic_g,
                       quintic_w, wendland_g, wendland_w)
-from .vector import INNER, VECTOR, real
+from .vector import INNER, VECTOR
 
 FULL_SUPPORT = 0.9
 DETERMINANT_LIMIT = 0.25
 
 
 @nb.njit(**INNER)
-def _moments(kernel_g, kernel_w, j0, j1, a, s, x_shift, inv_h, inv_h2, inv_h4):
+def _moments(kernel_g, kernel_w, j0, j1, a, s, inv_h, inv_h2, inv_h4):
     """-sum_b V_b g r_ab (x) r_ab over candidates j0 .. j1 - 1 (its xx, xz and zz entries) and the kernel
-    sum sum_b V_b W_ab; x_shift as in physics/rates.py fluid_sums."""
-    xa = s.x[a] + x_shift
+    sum sum_b V_b W_ab."""
+    xa = s.x[a]
     za = s.z[a]
-    zero = real(xa, 0.0)  # the window's sums in its precision, the particle's over its windows in float64
-    a_xx = zero
-    a_xz = zero
-    a_zz = zero
-    kernel_sum = zero
+    a_xx = 0.0
+    a_xz = 0.0
+    a_zz = 0.0
+    kernel_sum = 0.0
     for b in range(np.uint64(j0), np.uint64(j1)):
         rx = xa - s.x[b]
         rz = za - s.z[b]
@@ -75,11 +74,10 @@ def inverse_or_identity(a_xx, a_xz, a_zz, kernel_sum):
 
 
 @nb.njit(**INNER)
-def _matrices(kernel_g, kernel_w, ranges, s, window_shift, h, out):
+def _matrices(kernel_g, kernel_w, ranges, s, h, out):
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h
     inv_h4 = inv_h2 * inv_h2
-    inv_h, inv_h2, inv_h4 = real(s.x, inv_h), real(s.x, inv_h2), real(s.x, inv_h4)
     for a in range(out.shape[1]):
         if s.fluid_count[a] == 0:
             out[0, a], out[1, a], out[2, a] = 1.0, 0.0, 1.0
@@ -90,7 +88,7 @@ def _matrices(kernel_g, kernel_w, ranges, s, window_shift, h, out):
         kernel_sum = 0.0
         for k in range(ranges.shape[1]):
             m_xx, m_xz, m_zz, m_w = _moments(kernel_g, kernel_w, ranges[a, k, 0], ranges[a, k, 1], a, s,
-                                             window_shift[k], inv_h, inv_h2, inv_h4)
+                                             inv_h, inv_h2, inv_h4)
             a_xx += m_xx
             a_xz += m_xz
             a_zz += m_zz
@@ -101,17 +99,15 @@ def _matrices(kernel_g, kernel_w, ranges, s, window_shift, h, out):
 @nb.njit(**VECTOR)
 def correction_matrices(prepared, params):
     """L_xx, L_xz and L_zz (the rows) of every sorted particle (the columns) of a prepared pair sum
-    (physics/rates.py prepare): each row contiguous, so the pair loop loads a neighbour's as a vector.
-    In the pair loops' precision, a particle's windows summed and the matrix inverted in float64."""
-    s = prepared.pair
-    shift = prepared.window_shift
-    out = np.empty((3, prepared.order.size), s.x.dtype)
+    (physics/rates.py prepare): each row contiguous, so the pair loop loads a neighbour's as a vector."""
+    s = prepared.sorted
+    out = np.empty((3, prepared.order.size))
     if params.kid == CUBIC:
-        _matrices(cubic_g, cubic_w, prepared.ranges, s, shift, params.h, out)
+        _matrices(cubic_g, cubic_w, prepared.ranges, s, params.h, out)
     elif params.kid == WENDLAND:
-        _matrices(wendland_g, wendland_w, prepared.ranges, s, shift, params.h, out)
+        _matrices(wendland_g, wendland_w, prepared.ranges, s, params.h, out)
     elif params.kid == QUINTIC:
-        _matrices(quintic_g, quintic_w, prepared.ranges, s, shift, params.h, out)
+        _matrices(quintic_g, quintic_w, prepared.ranges, s, params.h, out)
     else:
-        _matrices(gaussian_g, gaussian_w, prepared.ranges, s, shift, params.h, out)
+        _matrices(gaussian_g, gaussian_w, prepared.ranges, s, params.h, out)
     return out

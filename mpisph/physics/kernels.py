@@ -6,8 +6,7 @@ Each kernel is a pair of Numba functions of q: w(q), the dimensionless kernel, a
 1985), written here in the equivalent SPHysics form 10 / (7 pi) (1 - 1.5 q^2 + 0.75 q^3).
 
 Adding a kernel: write its w and g below, give it the next id in `kernel_w`/`kernel_g`, and add one
-line to KERNELS. Each constant is real(q, value), so that a kernel evaluates in q's precision
-(physics/vector.py).
+line to KERNELS.
 """
 
 from __future__ import annotations
@@ -17,8 +16,6 @@ from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
-
-from .vector import real
 
 # kernel ids, the order of KERNELS below
 CUBIC, WENDLAND, QUINTIC, GAUSSIAN = 0, 1, 2, 3
@@ -34,60 +31,58 @@ _GAUSS = 1.0 / (math.pi * (1.0 - 10.0 * _GAUSS_TAIL))  # shifted to vanish at q 
 def cubic_w(q):
     """Cubic B-spline, Monaghan & Lattanzio (1985), support 2h."""
     if q < 1.0:
-        return real(q, _CUBIC) * (real(q, 1.0) - real(q, 1.5) * q * q + real(q, 0.75) * q * q * q)
+        return _CUBIC * (1.0 - 1.5 * q * q + 0.75 * q * q * q)
     if q < 2.0:
-        t = real(q, 2.0) - q
-        return real(q, _CUBIC) * real(q, 0.25) * t * t * t
-    return real(q, 0.0)
+        t = 2.0 - q
+        return _CUBIC * 0.25 * t * t * t
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")
 def cubic_g(q):
     if q < 1.0:
-        return real(q, _CUBIC) * (real(q, -3.0) + real(q, 2.25) * q)
+        return _CUBIC * (-3.0 + 2.25 * q)
     if q < 2.0:
-        t = real(q, 2.0) - q
-        return real(q, -_CUBIC) * real(q, 0.75) * t * t / q
-    return real(q, 0.0)
+        t = 2.0 - q
+        return -_CUBIC * 0.75 * t * t / q
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")
 def wendland_w(q):
     """Wendland C2 (Wendland 1995), support 2h: 7/(4 pi) (1 - q/2)^4 (2q + 1)."""
     if q < 2.0:
-        t = real(q, 1.0) - real(q, 0.5) * q
+        t = 1.0 - 0.5 * q
         t2 = t * t
-        return real(q, _WENDLAND) * t2 * t2 * (real(q, 2.0) * q + real(q, 1.0))
-    return real(q, 0.0)
+        return _WENDLAND * t2 * t2 * (2.0 * q + 1.0)
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")
 def wendland_g(q):
     if q < 2.0:
-        t = real(q, 1.0) - real(q, 0.5) * q
-        return real(q, -5.0 * _WENDLAND) * t * t * t
-    return real(q, 0.0)
+        t = 1.0 - 0.5 * q
+        return -5.0 * _WENDLAND * t * t * t
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")
 def quintic_w(q):
     """Quintic spline (Morris 1997), support 3h, each piece as max(0, k - q)^5 so that it is branch-free."""
-    zero = real(q, 0.0)
-    t3 = max(real(q, 3.0) - q, zero)
-    t2 = max(real(q, 2.0) - q, zero)
-    t1 = max(real(q, 1.0) - q, zero)
-    return real(q, _QUINTIC) * (_fifth(t3) - real(q, 6.0) * _fifth(t2) + real(q, 15.0) * _fifth(t1))
+    t3 = max(3.0 - q, 0.0)
+    t2 = max(2.0 - q, 0.0)
+    t1 = max(1.0 - q, 0.0)
+    return _QUINTIC * (_fifth(t3) - 6.0 * _fifth(t2) + 15.0 * _fifth(t1))
 
 
 @nb.njit(cache=True, inline="always")
 def quintic_g(q):
-    zero = real(q, 0.0)
-    t3 = max(real(q, 3.0) - q, zero)
-    t2 = max(real(q, 2.0) - q, zero)
-    t1 = max(real(q, 1.0) - q, zero)
-    s = _fourth(t3) - real(q, 6.0) * _fourth(t2) + real(q, 15.0) * _fourth(t1)
+    t3 = max(3.0 - q, 0.0)
+    t2 = max(2.0 - q, 0.0)
+    t1 = max(1.0 - q, 0.0)
+    s = _fourth(t3) - 6.0 * _fourth(t2) + 15.0 * _fourth(t1)
     # dw/dq vanishes linearly at 0; the quotient's limit there (-5 * (-108 + 192 - 60)) avoids 0/0
-    return real(q, -5.0 * _QUINTIC) * (s / q if q > 1e-6 else real(q, -4.0 * 27.0 + 6.0 * 4.0 * 8.0 - 15.0 * 4.0))
+    return -5.0 * _QUINTIC * (s / q if q > 1e-6 else -4.0 * 27.0 + 6.0 * 4.0 * 8.0 - 15.0 * 4.0)
 
 
 @nb.njit(cache=True, inline="always")
@@ -106,15 +101,15 @@ def _fifth(t):
 def gaussian_w(q):
     """Gaussian truncated at 3h, shifted to vanish there and renormalised."""
     if q < 3.0:
-        return real(q, _GAUSS) * (math.exp(-q * q) - real(q, _GAUSS_TAIL))
-    return real(q, 0.0)
+        return _GAUSS * (math.exp(-q * q) - _GAUSS_TAIL)
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")
 def gaussian_g(q):
     if q < 3.0:
-        return real(q, -2.0 * _GAUSS) * math.exp(-q * q)
-    return real(q, 0.0)
+        return -2.0 * _GAUSS * math.exp(-q * q)
+    return 0.0
 
 
 @nb.njit(cache=True, inline="always")

@@ -142,11 +142,10 @@ def _counting_sort(key, items):
 
 
 @nb.njit(cache=True)
-def candidate_ranges(sorted_z, column_start, reach, multiple=WINDOW_MULTIPLE):
+def candidate_ranges(sorted_z, column_start, reach):
     """ranges[a, k] = (j0, j1): the particles of the column at offset k - K from particle a's own
     (K = (len(reach) - 1) / 2) whose z lies within reach[k] of a's, as indices into the sorted order,
-    widened to a multiple of multiple (_widened; the lanes of the pair loop's vectors); (0, 0) beyond
-    the grid. Two pointers per neighbouring column move up as a
+    widened (_widened); (0, 0) beyond the grid. Two pointers per neighbouring column move up as a
     climbs its column."""
     n = sorted_z.size
     ncols = column_start.size - 1
@@ -169,15 +168,15 @@ def candidate_ranges(sorted_z, column_start, reach, multiple=WINDOW_MULTIPLE):
                 hi = max(hi, lo)
                 while hi < end and sorted_z[hi] <= above:
                     hi += 1
-                ranges[a, k, 0], ranges[a, k, 1] = _widened(lo, hi, column_start[other], end, multiple)
+                ranges[a, k, 0], ranges[a, k, 1] = _widened(lo, hi, column_start[other], end)
     return ranges
 
 
 @nb.njit(cache=True, inline="always")
-def _widened(lo, hi, start, end, multiple):
-    """[lo, hi) widened to a multiple of multiple inside the column [start, end): upwards first, then
-    downwards; as far as the column allows."""
-    missing = (-(hi - lo)) % multiple
+def _widened(lo, hi, start, end):
+    """[lo, hi) widened to a multiple of WINDOW_MULTIPLE inside the column [start, end): upwards
+    first, then downwards; as far as the column allows."""
+    missing = (-(hi - lo)) % WINDOW_MULTIPLE
     if hi == lo or missing == 0:
         return lo, hi
     up = min(missing, end - hi)

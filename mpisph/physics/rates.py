@@ -27,8 +27,8 @@ from .terms import (artificial_viscosity, continuity, corrected_gradient, densit
                     momentum, pressure_coefficient, riemann_continuity, riemann_dissipation, riemann_limiter,
                     riemann_pressure_parts, shifting_divergence, shifting_gradient, signal_velocity,
                     sps_divergence, xsph_weight)
-from .neighbours import WINDOW_MULTIPLE, bin_by_column, candidate_ranges, column_reach
-from .vector import INNER, VECTOR, bits_float, float_bits, real
+from .neighbours import bin_by_column, candidate_ranges, column_reach
+from .vector import INNER, VECTOR, bits_float, float_bits
 
 # what the pair sums need of the case: kernel id and support (in h), h, the equation of state,
 # gravity, the coefficients of the optional terms (0 = off), whether boundary particles take
@@ -52,7 +52,7 @@ def empty_rates(n_owned: int, shifting: bool) -> Rates:
 
 
 @nb.njit(**INNER)
-def fluid_sums(kernel_g, j0, j1, a, s, x_shift, constants, riemann, stress, correction):
+def fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction):
     """A fluid particle a's continuity, momentum and largest |mu| over candidates j0 .. j1 - 1.
 
     Every candidate interacts with a fluid particle; delta-SPH (diffusion, 0 = off) only between
@@ -62,12 +62,10 @@ def fluid_sums(kernel_g, j0, j1, a, s, x_shift, constants, riemann, stress, corr
     pair_constants'. The levers (physics/schemes.py: riemann the limiter eta, stress the SPS
     tau / rho^2 of the sorted particles, correction their L) are None when off; Numba decides each
     branch on a lever being None when it compiles, so the loop holds no branch and a lever that is
-    off is absent from it. x_shift is added to a's x: 0 where s holds absolute positions, the
-    distance between the two columns' edges where it holds them relative to each column's edge
-    (prepare_single)."""
+    off is absent from it."""
     (h, inv_h, inv_h4, support2, eta2, alpha_fluid, alpha_boundary, diffusion, hydrostatic_gradient,
      viscosity_fluid, viscosity_boundary, corrected_continuity) = constants
-    xa = s.x[a] + x_shift
+    xa = s.x[a]
     za = s.z[a]
     ua = s.u[a]
     wa = s.w[a]
@@ -75,43 +73,39 @@ def fluid_sums(kernel_g, j0, j1, a, s, x_shift, constants, riemann, stress, corr
     pra = s.p_over_rho2[a]
     pa = pra * rhoa * rhoa
     ca = s.c[a]
-    tiny2 = real(h, 1e-18) * h * h  # r^2 of a's own candidate, whose pair terms all vanish, is raised to this
+    tiny2 = 1e-18 * h * h  # r^2 of a's own candidate, whose pair terms all vanish, is raised to this
     if correction is not None:
         l_xx, l_xz, l_zz = correction[0, a], correction[1, a], correction[2, a]
     if stress is not None:
         tau_xx, tau_xz, tau_zz = stress[0, a], stress[1, a], stress[2, a]
-    # every sum and count in the loop's own precision: a float64 one would hold a float32 loop to the
-    # lanes of float64 (the particle's sum over its windows is float64 in _traverse)
-    zero = xa - xa
-    drho = zero
-    ax = zero
-    az = zero
-    mu_bits = float_bits(zero)
-    inside_count = zero
+    drho = 0.0
+    ax = 0.0
+    az = 0.0
+    mu_bits = 0
+    inside_count = 0
     for b in range(np.uint64(j0), np.uint64(j1)):
         rx = xa - s.x[b]
         rz = za - s.z[b]
         r2 = rx * rx + rz * rz
-        inside = real(r2, 1.0) if r2 < support2 else zero
-        inside_count += inside
+        inside = 1 if r2 < support2 else 0
         g = kernel_g(math.sqrt(r2) * inv_h) * inv_h4
         vx = ua - s.u[b]
         vz = wa - s.w[b]
         vdotr = vx * rx + vz * rz
-        inv_r2eta = real(r2, 1.0) / (r2 + eta2)
+        inv_r2eta = 1.0 / (r2 + eta2)
         fluid_b = s.fluid[b]
         rhob = s.rho[b]
         massb = s.mass[b]
         prb = s.p_over_rho2[b]
-        alpha_ab = alpha_fluid * fluid_b + alpha_boundary * (real(fluid_b, 1.0) - fluid_b)
+        alpha_ab = alpha_fluid * fluid_b + alpha_boundary * (1.0 - fluid_b)
         dissipation = artificial_viscosity(alpha_ab, ca, s.c[b], rhoa, rhob, h, vdotr, inv_r2eta)
         # the pressure term as a's share and b's
         own = pra
         other = prb
         if riemann is not None:
-            inv_r = real(r2, 1.0) / math.sqrt(max(r2, tiny2))
+            inv_r = 1.0 / math.sqrt(max(r2, tiny2))
             compression = -vdotr * inv_r  # U_L - U_R, positive when the pair approaches
-            c_bar = real(ca, 0.5) * (ca + s.c[b])
+            c_bar = 0.5 * (ca + s.c[b])
             riemann_own, riemann_other = riemann_pressure_parts(pra, prb, rhoa, rhob)
             own += fluid_b * (riemann_own - pra)
             other += fluid_b * (riemann_other - prb)
@@ -130,7 +124,7 @@ def fluid_sums(kernel_g, j0, j1, a, s, x_shift, constants, riemann, stress, corr
             gbx, gbz = corrected_gradient(l_xx + fluid_b * (correction[0, b] - l_xx),
                                           l_xz + fluid_b * (correction[1, b] - l_xz),
                                           l_zz + fluid_b * (correction[2, b] - l_zz), rx, rz, g)
-            half = real(dissipation, 0.5) * dissipation
+            half = 0.5 * dissipation
             ax -= massb * ((own + half) * gax + (other + half) * gbx)
             az -= massb * ((own + half) * gaz + (other + half) * gbz)
             if corrected_continuity:
@@ -146,7 +140,7 @@ def fluid_sums(kernel_g, j0, j1, a, s, x_shift, constants, riemann, stress, corr
         drho += continuity_ab + fluid_b * s.volume[b] * density_diffusion(
             diffusion, rhoa, rhob, hydrostatic_gradient, rz, r2, g, inv_r2eta)
         if stress is not None:
-            nu_ab = viscosity_fluid * fluid_b + viscosity_boundary * (real(fluid_b, 1.0) - fluid_b)
+            nu_ab = viscosity_fluid * fluid_b + viscosity_boundary * (1.0 - fluid_b)
             laminar = laminar_viscosity(nu_ab, massb, rhoa, rhob, r2, g, inv_r2eta)
             sps_x, sps_z = sps_divergence(massb, tau_xx + stress[0, b], tau_xz + stress[1, b],
                                           tau_zz + stress[2, b], g * rx, g * rz)
@@ -154,14 +148,15 @@ def fluid_sums(kernel_g, j0, j1, a, s, x_shift, constants, riemann, stress, corr
             az += laminar * vz + sps_z
         mu = float_bits(signal_velocity(h, vdotr, inv_r2eta) * inside)
         mu_bits = mu if mu > mu_bits else mu_bits
+        inside_count += inside
     return drho, ax, az, mu_bits, inside_count
 
 
 @nb.njit(**INNER)
-def boundary_sums(kernel_g, j0, j1, a, s, x_shift, h, inv_h, inv_h4, support2, eta2):
+def boundary_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2):
     """A boundary particle a's continuity and largest |mu| over the fluid among candidates j0 .. j1 - 1
-    (two boundary particles do not interact); x_shift as in fluid_sums."""
-    xa = s.x[a] + x_shift
+    (two boundary particles do not interact)."""
+    xa = s.x[a]
     za = s.z[a]
     ua = s.u[a]
     wa = s.w[a]
@@ -176,7 +171,7 @@ def boundary_sums(kernel_g, j0, j1, a, s, x_shift, h, inv_h, inv_h4, support2, e
         g = kernel_g(math.sqrt(r2) * inv_h) * inv_h4 * s.fluid[b]
         vdotr = (ua - s.u[b]) * rx + (wa - s.w[b]) * rz
         drho += s.mass[b] * continuity(vdotr, g)
-        mu = float_bits(signal_velocity(h, vdotr, real(r2, 1.0) / (r2 + eta2)) * inside)
+        mu = float_bits(signal_velocity(h, vdotr, 1.0 / (r2 + eta2)) * inside)
         mu_bits = mu if mu > mu_bits else mu_bits
         inside_count += inside
     return drho, mu_bits, inside_count
@@ -254,64 +249,23 @@ def sorted_copy(particles, order, rho0, b_coef, gamma, c0):
                            fluid_before)
 
 
-@nb.njit(**VECTOR)
-def single_precision_copy(s, column_start, grid):
-    """The sorted particles s in float32 for the pair loops, each x relative to its own column's left
-    edge: relative, a float32 position keeps 1e-7 of a support (absolute, 2e-6 m 30 m from the
-    origin, 1e-4 of a spacing of 0.022 m). The edges are the global grid's, so the copy is the same
-    on every rank."""
-    x = np.empty(s.x.size, np.float32)
-    for c in range(column_start.size - 1):
-        edge = grid.x_origin + (grid.col_lo + c) * grid.column_width
-        for k in range(column_start[c], column_start[c + 1]):
-            x[k] = s.x[k] - edge
-    return SortedParticles(x, s.z.astype(np.float32), s.u.astype(np.float32), s.w.astype(np.float32),
-                           s.rho.astype(np.float32), s.mass.astype(np.float32), s.volume.astype(np.float32),
-                           s.fluid.astype(np.float32), s.fluid_count, s.p_over_rho2.astype(np.float32),
-                           s.c.astype(np.float32), s.fluid_before)
-
-
 # What a pair sum needs of the binning, made once before the particles' sums: the binning's order,
-# each particle's windows (physics/neighbours.py), the particles' fields in that order (sorted, in
-# float64), the fields the pair loops read (pair: sorted itself, or its float32 copy) and what each
-# window adds to a particle's x in them (0, or the x distance between the column edges).
-Prepared = namedtuple("Prepared", "order ranges sorted pair window_shift")
+# the particles' fields in that order and each particle's windows (physics/neighbours.py).
+Prepared = namedtuple("Prepared", "order ranges sorted")
 
 
 @nb.njit(**VECTOR)
 def prepare(particles, grid, params):
-    """The pair sums in float64 (physics.pair_precision = "float64")."""
     order, column_start = bin_by_column(particles.x, particles.z, particles.gid, grid)
     s = sorted_copy(particles, order, params.rho0, params.b_coef, params.gamma, params.c0)
-    reach = column_reach(params.support * params.h, grid.column_width)
-    ranges = candidate_ranges(s.z, column_start, reach)
-    return Prepared(order, ranges, s, s, np.zeros(reach.size))
-
-
-@nb.njit(**VECTOR)
-def prepare_single(particles, grid, params):
-    """The pair sums in float32 with float64 sums (physics.pair_precision = "float32"), as DualSPHysics
-    computes its pair terms: the pair loops read single_precision_copy, and the window at offset
-    k - K from a particle's column adds (K - k) column widths to its relative x."""
-    order, column_start = bin_by_column(particles.x, particles.z, particles.gid, grid)
-    s = sorted_copy(particles, order, params.rho0, params.b_coef, params.gamma, params.c0)
-    reach = column_reach(params.support * params.h, grid.column_width)
-    ranges = candidate_ranges(s.z, column_start, reach, 2 * WINDOW_MULTIPLE)  # twice the lanes of float64
-    half = (reach.size - 1) // 2
-    window_shift = np.empty(reach.size, np.float32)
-    for k in range(reach.size):
-        window_shift[k] = (half - k) * grid.column_width
-    return Prepared(order, ranges, s, single_precision_copy(s, column_start, grid), window_shift)
-
-
-# prepare's function for each physics.pair_precision
-PREPARE = {"float64": prepare, "float32": prepare_single}
+    ranges = candidate_ranges(s.z, column_start, column_reach(params.support * params.h, grid.column_width))
+    return Prepared(order, ranges, s)
 
 
 @nb.njit(**VECTOR)
 def compute_rates(n_owned, particles, grid, params, shifting, out):
     """Rates of the owned particles (the first n_owned) into out (a Rates); returns the number of
-    directed interacting pairs they received (a float, exact).
+    directed interacting pairs they received.
 
     continuity  d rho_a/dt = sum_b m_b v_ab . grad_a W_ab  (+ delta-SPH diffusion, fluid pairs)
     momentum    d v_a/dt   = -sum_b m_b (P_a/rho_a^2 + P_b/rho_b^2 + Pi_ab) grad_a W_ab + g
@@ -329,31 +283,28 @@ def rates_of_slice(first, last, n_owned, prepared, params, shifting, out):
     """compute_rates for the sorted particles first .. last - 1 alone. Without the GIL: threads may
     take disjoint slices at once (solver/threads.py), and as every particle's sums are its own, the
     bits do not depend on how the particles are shared out."""
-    return slice_sums(pair_constants(params, None, None, prepared.pair.x), first, last, n_owned, prepared, params,
-                      shifting, out, None, None, None)
+    return slice_sums(pair_constants(params, None, None), first, last, n_owned, prepared, params, shifting,
+                      out, None, None, None)
 
 
 @nb.njit(**INNER)
-def pair_constants(params, riemann, stress, like):
+def pair_constants(params, riemann, stress):
     """What fluid_sums takes of the case, computed once a pair sum: h, 1/h, 1/h^4, the support and
     eta^2 (0.01 h^2), the artificial viscosity's alpha between fluid particles and between fluid and
     boundary (alpha times the boundary factor), delta-SPH's 2 delta h c0 and its hydrostatic
     gradient rho0 g / c0^2, the laminar viscosity of the same two kinds of pair, and whether the
     corrected gradient enters the continuity equation. The Riemann solver's dissipation replaces
     the artificial viscosity between fluid particles, the laminar and SPS viscosity replaces it
-    everywhere. Each in the precision of like (the pair loops' fields)."""
+    everywhere."""
     h = params.h
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h
     factor = params.boundary_viscosity_factor
     alpha_fluid = 0.0 if (riemann is not None or stress is not None) else params.alpha
     alpha_boundary = 0.0 if stress is not None else params.alpha * factor
-    return (real(like, h), real(like, inv_h), real(like, inv_h2 * inv_h2), real(like, (params.support * h) ** 2),
-            real(like, 0.01 * h * h), real(like, alpha_fluid), real(like, alpha_boundary),
-            real(like, 2.0 * params.delta * h * params.c0),
-            real(like, params.rho0 * params.gravity / (params.c0 * params.c0)),
-            real(like, params.kinematic_viscosity), real(like, params.kinematic_viscosity * factor),
-            params.corrected_continuity)
+    return (h, inv_h, inv_h2 * inv_h2, (params.support * h) ** 2, 0.01 * h * h, alpha_fluid, alpha_boundary,
+            2.0 * params.delta * h * params.c0, params.rho0 * params.gravity / (params.c0 * params.c0),
+            params.kinematic_viscosity, params.kinematic_viscosity * factor, params.corrected_continuity)
 
 
 @nb.njit(**INNER)
@@ -362,30 +313,29 @@ def slice_sums(constants, first, last, n_owned, prepared, params, shifting, out,
     correction (None when off; physics/schemes.py). Each kernel has its own copy of the loops (the
     kernel is an argument of the inlined sums), so no kernel's branches sit in the loop of
     another."""
+    order = prepared.order
+    ranges = prepared.ranges
+    s = prepared.sorted
     kid = params.kid
     if kid == CUBIC:
-        return _traverse(constants, cubic_g, cubic_w, first, last, n_owned, prepared, params, shifting, out,
-                         riemann, stress, correction)
+        return _traverse(constants, cubic_g, cubic_w, first, last, n_owned, order, ranges, s,
+                         params, shifting, out, riemann, stress, correction)
     if kid == WENDLAND:
-        return _traverse(constants, wendland_g, wendland_w, first, last, n_owned, prepared, params, shifting,
-                         out, riemann, stress, correction)
+        return _traverse(constants, wendland_g, wendland_w, first, last, n_owned, order, ranges,
+                         s, params, shifting, out, riemann, stress, correction)
     if kid == QUINTIC:
-        return _traverse(constants, quintic_g, quintic_w, first, last, n_owned, prepared, params, shifting,
-                         out, riemann, stress, correction)
-    return _traverse(constants, gaussian_g, gaussian_w, first, last, n_owned, prepared, params, shifting, out,
-                     riemann, stress, correction)
+        return _traverse(constants, quintic_g, quintic_w, first, last, n_owned, order, ranges,
+                         s, params, shifting, out, riemann, stress, correction)
+    return _traverse(constants, gaussian_g, gaussian_w, first, last, n_owned, order, ranges, s,
+                     params, shifting, out, riemann, stress, correction)
 
 
 @nb.njit(**INNER)
-def _traverse(constants, kernel_g, kernel_w, first, last, n_owned, prepared, params, shifting, out,
-              riemann, stress, correction):
-    order = prepared.order
-    ranges = prepared.ranges
-    s = prepared.pair
-    window_shift = prepared.window_shift
+def _traverse(constants, kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params,
+              shifting, out, riemann, stress, correction):
     optional = shifting or params.xsph > 0.0
     h, inv_h, inv_h4, support2, eta2 = constants[0], constants[1], constants[2], constants[3], constants[4]
-    pairs = 0.0  # counted in floats: exact, and int() of a float here keeps Numba counting references
+    pairs = 0
     for a in range(first, last):
         i = order[a]
         if i >= n_owned:
@@ -394,25 +344,20 @@ def _traverse(constants, kernel_g, kernel_w, first, last, n_owned, prepared, par
         ax = 0.0
         az = 0.0
         mu_bits = 0
-        received = 0.0
+        received = 0
         is_fluid = s.fluid_count[a] == 1
         for k in range(ranges.shape[1]):
             j0 = ranges[a, k, 0]
             j1 = ranges[a, k, 1]
             if is_fluid:
-                d, fx, fz, m_own, count = fluid_sums(kernel_g, j0, j1, a, s, window_shift[k], constants, riemann,
-                                                     stress, correction)
-                m = float_bits(np.float64(bits_float(m_own)))  # a float32 loop's int32 bits as float64's
+                d, fx, fz, m, count = fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction)
                 ax += fx
                 az += fz
             elif params.boundary_continuity and s.fluid_before[j1] > s.fluid_before[j0]:  # else no fluid near
-                d, m, count = boundary_sums(kernel_g, j0, j1, a, s, window_shift[k], h, inv_h, inv_h4, support2,
-                                            eta2)
+                d, m, count = boundary_sums(kernel_g, j0, j1, a, s, h, inv_h, inv_h4, support2, eta2)
             else:
                 continue
             drho += d
-            # as bits: Python's max of two floats here, like int() of one, keeps Numba counting the references
-            # of every array of s on every window (its pruning of them fails), three times the pair sum's time
             mu_bits = max(mu_bits, m)
             received += count
         out.drho[i] = drho
@@ -423,7 +368,7 @@ def _traverse(constants, kernel_g, kernel_w, first, last, n_owned, prepared, par
         # guarded here, not returned from early inside: an early return in the inlined body keeps Numba
         # from pruning the reference counts of every array of s and out, on every particle
         if optional:
-            optional_sums(kernel_g, kernel_w, a, i, is_fluid, ranges, prepared.sorted, params, shifting, out)
+            optional_sums(kernel_g, kernel_w, a, i, is_fluid, ranges, s, params, shifting, out)
         else:
             out.xu[i] = 0.0
             out.xw[i] = 0.0

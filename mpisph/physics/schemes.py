@@ -37,7 +37,7 @@ from __future__ import annotations
 import numba as nb
 
 from .correction import correction_matrices
-from .rates import PREPARE, pair_constants, rates_of_slice, slice_sums
+from .rates import pair_constants, prepare, rates_of_slice, slice_sums
 from .sps import sps_stress
 from .vector import VECTOR
 
@@ -60,10 +60,9 @@ def pair_sum_function(prepared, params):
     return scheme_rates_of_slice, (riemann, stress, correction)
 
 
-def compute_scheme_rates(n_owned, particles, grid, params, shifting, out, precision="float64") -> int:
-    """physics/rates.py compute_rates with the levers params switches on, in the pair precision
-    (physics.pair_precision) given (for tests and tools)."""
-    prepared = PREPARE[precision](particles, grid, params)
+def compute_scheme_rates(n_owned, particles, grid, params, shifting, out) -> int:
+    """physics/rates.py compute_rates with the levers params switches on (for tests and tools)."""
+    prepared = prepare(particles, grid, params)
     function, extra = pair_sum_function(prepared, params)
     return function(0, prepared.order.size, n_owned, prepared, params, shifting, out, *extra)
 
@@ -74,5 +73,5 @@ def scheme_rates_of_slice(first, last, n_owned, prepared, params, shifting, out,
     sorted particles (physics/sps.py) or None, correction their L (physics/correction.py) or None. The
     levers go down as arguments of their own: Numba prunes a branch on an argument being None, not on
     an item of a tuple."""
-    return slice_sums(pair_constants(params, riemann, stress, prepared.pair.x), first, last, n_owned, prepared,
-                      params, shifting, out, riemann, stress, correction)
+    return slice_sums(pair_constants(params, riemann, stress), first, last, n_owned, prepared, params, shifting,
+                      out, riemann, stress, correction)

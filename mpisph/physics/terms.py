@@ -3,8 +3,7 @@
 Notation: a receives, b is the neighbour; r_ab = r_a - r_b, v_ab = v_a - v_b, and the kernel
 gradient is grad_a W_ab = r_ab g with g = (dW/dq) / (q h^4) (physics/kernels.py). inv_r2eta =
 1 / (r_ab^2 + eta^2), eta^2 = 0.01 h^2. Formulas as in SPHysics (Gomez-Gesteira et al. 2012) and
-DualSPHysics (Dominguez et al. 2022); docs/reference.md has them with their sources. Constants are real(x, value), in the precision of the
-pair loop (physics/vector.py).
+DualSPHysics (Dominguez et al. 2022); docs/reference.md has them with their sources.
 """
 
 from __future__ import annotations
@@ -12,7 +11,6 @@ from __future__ import annotations
 import numba as nb
 
 from .eos import FASTMATH
-from .vector import real
 
 TERM = {"cache": True, "fastmath": FASTMATH, "inline": "always"}
 
@@ -43,7 +41,7 @@ def artificial_viscosity(alpha_ab, c_a, c_b, rho_a, rho_b, h, vdotr, inv_r2eta):
     """Monaghan's (1992) Pi_ab = -alpha c_ab mu_ab / rho_ab for approaching pairs (v_ab . r_ab < 0),
     0 otherwise; mu_ab = h v_ab . r_ab / (r_ab^2 + eta^2), c_ab and rho_ab the pair means. The
     approach test is min(v.r, 0), not a branch that half the pairs take at random."""
-    approach = h * min(vdotr, real(vdotr, 0.0)) * inv_r2eta
+    approach = h * min(vdotr, 0.0) * inv_r2eta
     return -(alpha_ab * (c_a + c_b) * approach / (rho_a + rho_b))
 
 
@@ -63,7 +61,7 @@ def signal_velocity(h, vdotr, inv_r2eta):
 @nb.njit(**TERM)
 def xsph_weight(xsph, w, inv_h2, rho_a, rho_b):
     """eps W_ab / rho_ab: XSPH (Monaghan 1989) moves a with v_a + eps sum_b m_b / rho_ab v_ba W_ab."""
-    return xsph * w * inv_h2 / (real(w, 0.5) * (rho_a + rho_b))
+    return xsph * w * inv_h2 / (0.5 * (rho_a + rho_b))
 
 
 @nb.njit(**TERM)
@@ -88,7 +86,7 @@ def riemann_limiter(limiter, compression, c_bar):
     """beta = min(eta max(U_L - U_R, 0), c_bar): Zhang, Hu & Adams's (2017) low-dissipation limiter. Zero
     for a separating pair, eta (U_L - U_R) for a slow approach (a dissipation quadratic in the approach
     speed, like von Neumann and Richtmyer's), the full acoustic c_bar from U_L - U_R = c_bar / eta on."""
-    return min(limiter * max(compression, real(compression, 0.0)), c_bar)
+    return min(limiter * max(compression, 0.0), c_bar)
 
 
 @nb.njit(**TERM)
@@ -98,14 +96,14 @@ def riemann_pressure_parts(p_over_rho2_a, p_over_rho2_b, rho_a, rho_b):
     equal sound speeds (Zhang et al. 2017), as a's share and b's: 2 P_a / (rho_a (rho_a + rho_b)) and
     2 P_b / (rho_b (rho_a + rho_b)). d v_a/dt = -sum_b m_b (their sum + the dissipation) grad_a W_ab;
     symmetric in a and b, so the pair's forces are equal and opposite."""
-    inv_sum = real(rho_a, 2.0) / (rho_a + rho_b)
+    inv_sum = 2.0 / (rho_a + rho_b)
     return p_over_rho2_a * rho_a * inv_sum, p_over_rho2_b * rho_b * inv_sum
 
 
 @nb.njit(**TERM)
 def riemann_dissipation(compression, beta, rho_a, rho_b):
     """The limited dissipation of 2 P* / (rho_a rho_b): 2 beta (U_L - U_R) / (rho_a + rho_b)."""
-    return real(beta, 2.0) * beta * compression / (rho_a + rho_b)
+    return 2.0 * beta * compression / (rho_a + rho_b)
 
 
 @nb.njit(**TERM)
@@ -117,7 +115,7 @@ def riemann_continuity(rho_a, rho_b, mass_v_dot_grad, volume_b, pressure_jump, c
     m_b v_ab . grad_a W_ab, e_dot_grad = e_ab . grad_a W_ab with e_ab the unit vector from a to b. The
     second part is the solver's dissipation in the continuity equation, a pressure (hence density)
     diffusion that the limiter leaves on."""
-    weight = real(rho_a, 2.0) * rho_a / (rho_a + rho_b)
+    weight = 2.0 * rho_a / (rho_a + rho_b)
     return weight * (mass_v_dot_grad - volume_b * pressure_jump / c_bar * e_dot_grad)
 
 
@@ -125,7 +123,7 @@ def riemann_continuity(rho_a, rho_b, mass_v_dot_grad, volume_b, pressure_jump, c
 def laminar_viscosity(nu, mass_b, rho_a, rho_b, r2, g, inv_r2eta):
     """m_b 4 nu r_ab . grad_a W_ab / ((rho_a + rho_b) (r_ab^2 + eta^2)): Lo & Shao's (2002) laminar viscous
     term, d v_a/dt += sum_b times it v_ab (as DualSPHysics' laminar viscosity); r_ab . grad_a W_ab = r^2 g."""
-    return mass_b * real(r2, 4.0) * nu * r2 * g * inv_r2eta / (rho_a + rho_b)
+    return mass_b * 4.0 * nu * r2 * g * inv_r2eta / (rho_a + rho_b)
 
 
 @nb.njit(**TERM)

@@ -23,7 +23,7 @@ from ..physics.eos import hydrostatic_density, tait_b
 from ..physics.interpolation import surface_elevations
 from ..physics.kernels import KERNELS
 from ..physics.neighbours import COLUMNS_PER_SUPPORT, local_grid
-from ..physics.rates import PREPARE, PairParameters, empty_rates
+from ..physics.rates import PairParameters, empty_rates, prepare
 from ..physics.schemes import pair_sum_function, uses_pre_pass
 from ..physics.shepard import shepard_density
 from ..physics.timestep import time_step
@@ -70,7 +70,6 @@ class Simulation:
         self.rho0, self.gamma, self.c0, self.gravity = ph.rho0, ph.gamma, case.c0, ph.gravity
         self.b_coef = tait_b(self.c0, self.rho0, self.gamma)
         self.shifting = ph.shifting > 0.0
-        self.prepare_pairs = PREPARE[case.physics.pair_precision]
         self.pair_parameters = PairParameters(self.kernel.kid, self.h, self.kernel.support, self.rho0,
                                               self.b_coef, self.gamma, self.c0, self.gravity, ph.alpha,
                                               ph.boundary_viscosity_factor, ph.xsph, ph.delta,
@@ -131,10 +130,10 @@ class Simulation:
         local, n_owned, grid = self.local_particles(self.boundary.fields_for_pairs(self, fields))
         out = empty_rates(n_owned, shifting)
         t_busy = time.perf_counter()
-        prepared = self.prepare_pairs(particles_of(local), grid, self.pair_parameters)
+        prepared = prepare(particles_of(local), grid, self.pair_parameters)
         pair_slice, levers = pair_sum_function(prepared, self.pair_parameters)
-        self.pairs += int(self.threads.sum_over_slices(pair_slice, prepared.order.size, n_owned, prepared,
-                                                       self.pair_parameters, shifting, out, *levers))
+        self.pairs += self.threads.sum_over_slices(pair_slice, prepared.order.size, n_owned, prepared,
+                                                   self.pair_parameters, shifting, out, *levers)
         now = time.perf_counter()
         self.busy_seconds += now - t_busy
         self.timers["neighbours_and_forces"] += now - t0
