@@ -334,7 +334,7 @@ def test_absorber_leaves_the_target_when_it_measures_the_target(bias):
     dt = 1e-3
     for n in range(1, 6001):
         t = n * dt
-        velocity, position = absorber.update(t, dt, bias + absorber.target.elevation(t, 0.08))
+        velocity, position = absorber.update(t, dt, [bias + absorber.target.elevation(t, 0.08)])
         if bias == 0.0:
             assert position == absorber.target.position(t) and velocity == absorber.target.velocity(t)
         assert position == pytest.approx(absorber.target.position(t), abs=1e-15)
@@ -356,7 +356,7 @@ def test_absorber_correction_of_a_synthetic_reflected_wave():
     for n in range(1, 30001):
         t = n * dt
         reflected = a * math.cos(omega * t) if t >= 2.0 else 0.0
-        velocity, position = absorber.update(t, dt, absorber.target.elevation(t, 0.08) + reflected)
+        velocity, position = absorber.update(t, dt, [absorber.target.elevation(t, 0.08) + reflected])
         integral += dt * previous
         if t >= 2.0:
             mean += dt / 10.0 * (reflected - mean)
@@ -387,7 +387,7 @@ def test_wave_period_tuning_moves_the_paddle_with_the_incoming_wave_at_its_face(
         for n in range(1, 40001):
             t = n * dt
             reflected = a * math.cos(omega * t) if t >= absorber.start else 0.0
-            absorber.update(t, dt, absorber.target.elevation(t, absorber.gauge_offset) + reflected)
+            absorber.update(t, dt, [absorber.target.elevation(t, absorber.gauge_offset) + reflected])
             times.append(t)
             corrections.append(absorber.correction)
         late = slice(-4000, None)  # the last two periods
@@ -481,11 +481,11 @@ def test_absorber_drift_limiter_returns_the_paddle_after_a_step_in_the_level():
     target; the discrete update (explicit, dt / tau = 5e-4) follows it to 1% of that peak."""
     absorber = _absorber(target=Still(), drift_time=2.0)
     gain, b, tau = math.sqrt(G / 0.7), 0.001, 2.0
-    absorber.update(1e-3, 1e-3, 0.0)  # still water: the gauge's zero
+    absorber.update(1e-3, 1e-3, [0.0])  # still water: the gauge's zero
     worst = 0.0
     for n in range(2, 20001):
         t = n * 1e-3
-        absorber.update(t, 1e-3, b)
+        absorber.update(t, 1e-3, [b])
         step_age = t - 1e-3
         worst = max(worst, abs(absorber.correction + gain * b * step_age * math.exp(-step_age / tau)))
     peak = gain * b * tau / math.e
@@ -497,9 +497,9 @@ def test_absorber_drift_limiter_bounds_the_correction():
     """A gauge that reads 1 cm high for ever, with a limiter too slow to help (tau = 1000 s), would push
     the paddle away at sqrt(g/d) 0.01 = 3.7 cm/s; the correction stops at D_max = 5 cm and pushes no further."""
     absorber = _absorber(target=Still(), drift_time=1000.0)
-    absorber.update(1e-3, 1e-3, 0.0)
+    absorber.update(1e-3, 1e-3, [0.0])
     for n in range(2, 20001):
-        absorber.update(n * 1e-3, 1e-3, 0.01)
+        absorber.update(n * 1e-3, 1e-3, [0.01])
         assert abs(absorber.correction) <= 0.05
     assert absorber.correction == pytest.approx(-0.05) and absorber.correction_velocity == 0.0
     assert absorber.stroke == pytest.approx(0.1)  # the geometry lays the bed for the bound
@@ -512,12 +512,12 @@ def test_absorber_state_restores_exactly_through_json(delay):
     rng = np.random.default_rng(3)
     measured = rng.normal(0.0, 0.01, 6000)
     for n in range(1, 3001):
-        first.update(n * 1e-3, 1e-3, measured[n - 1])
+        first.update(n * 1e-3, 1e-3, [measured[n - 1]])
     second.restore(json.loads(json.dumps(first.state())))
     assert second.state() == first.state()
     for n in range(3001, 6001):
-        a = first.update(n * 1e-3, 1e-3, measured[n - 1])
-        b = second.update(n * 1e-3, 1e-3, measured[n - 1])
+        a = first.update(n * 1e-3, 1e-3, [measured[n - 1]])
+        b = second.update(n * 1e-3, 1e-3, [measured[n - 1]])
         assert a == b  # bitwise
     assert first.position(6.0004) == second.position(6.0004)
 

@@ -149,15 +149,14 @@ class ActiveAbsorber:
 
     def update(self, t: float, dt: float, measured) -> tuple[float, float]:
         """Advance to time t (after a step of dt at the last correction velocity) with the elevations
-        measured at gauge_positions() (a float for the one gauge); returns the paddle's (velocity,
-        position) at t."""
+        measured at gauge_positions(), in its order; returns the paddle's (velocity, position) at t."""
         bound = self.max_correction
         self.correction = min(bound, max(-bound, self.correction + dt * self.correction_velocity))
         self.time = t
         if self.separation is not None:
             reflected = self.separated(t, float(measured[0]), float(measured[1]))
         else:
-            measured = float(measured[0]) if hasattr(measured, "__len__") else float(measured)
+            measured = float(measured[0])
             if not self.read_rest:  # what the gauge reads beyond the (still tiny) target wave is its zero
                 target = self.target.elevation(t, self.gauge_offset)
                 self.rest_reading = measured - target if math.isfinite(measured) else 0.0
