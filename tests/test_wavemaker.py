@@ -32,7 +32,9 @@ from mpisph.wavemaker.irregular import component_frequencies
 from mpisph.wavemaker.linear import piston_height_over_stroke, wavenumber
 from mpisph.wavemaker.nearfield import evanescent_wavenumbers
 from mpisph.wavemaker.piston import Piston, Still, make_wavemaker
-from mpisph.wavemaker.second_order import SecondOrderPiston, madsen_second_harmonic, stokes_second_harmonic
+from mpisph.wavemaker.second_order import (SecondOrderPiston, _free_second_harmonic_flux, free_second_harmonic,
+                                           madsen_second_harmonic, schaffer_second_harmonic,
+                                           stokes_second_harmonic)
 from mpisph.wavemaker.series import HEADER, write_paddle_series
 from mpisph.wavemaker.spectra import SPECTRA, pierson_moskowitz_shape, spectrum
 from mpisph.wavemaker.validity import URSELL_LIMIT, regular_wave_notes, wavemaker_notes
@@ -117,6 +119,85 @@ def test_madsen_stroke_in_shallow_and_deep_water():
     assert deep == pytest.approx(-0.05 / (8 * 5.0), rel=1e-9)
 
 
+def test_full_second_order_theory_is_madsens_in_shallow_water():
+    """Madsen's flux balance is the long-wave form of the full theory: the evanescent modes and the
+    depth profiles of the bound and free harmonics differ from uniform by O((kd)^2). At kd = 0.047
+    the two X2 agree to 1e-4 (measured 3e-6), at kd = 0.36 within 2% (measured 1.2%); the part in
+    quadrature with Madsen's, which only the evanescent modes make, stays below 1e-4 of X2 at both
+    (measured 3e-11 and 6e-5; 1.8% at kd = 0.78)."""
+    for period, tolerance in ((30.0, 1e-4), (4.0, 0.02)):
+        sine, cosine = schaffer_second_harmonic(0.01, period, 0.5)
+        madsen = madsen_second_harmonic(0.01, period, 0.5)
+        assert sine == pytest.approx(madsen, rel=tolerance)
+        assert abs(cosine) < 1e-4 * abs(sine)
+
+
+def test_full_second_order_theory_departs_from_madsen_in_intermediate_depth():
+    """At kd = 0.78 (T = 2 s, d = 0.5 m) the full theory asks 1.44 times Madsen's X2, nearly in
+    phase (1.1 degrees), and Madsen's motion leaves 0.31 of a first-order paddle's free harmonic;
+    X2 is quadratic in the height. The values are this implementation's, converged in the modes
+    (200 against 1600 modes: 3e-4), recorded so a change of the theory shows."""
+    sine, cosine = schaffer_second_harmonic(0.1, 2.0, 0.5)
+    assert sine / madsen_second_harmonic(0.1, 2.0, 0.5) == pytest.approx(1.441, abs=0.002)
+    assert math.degrees(math.atan2(cosine, sine)) == pytest.approx(1.06, abs=0.05)
+    assert schaffer_second_harmonic(0.05, 2.0, 0.5)[0] == pytest.approx(sine / 4, rel=1e-12)
+    first_order = abs(free_second_harmonic(0.1, 2.0, 0.5))
+    left_by_madsen = abs(free_second_harmonic(0.1, 2.0, 0.5, madsen_second_harmonic(0.1, 2.0, 0.5)))
+    assert left_by_madsen / first_order == pytest.approx(0.307, abs=0.003)
+    assert abs(free_second_harmonic(0.1, 2.0, 0.5, sine, cosine)) < 1e-12 * first_order
+    coarse, fine = schaffer_second_harmonic(0.1, 2.0, 0.5, modes=200), schaffer_second_harmonic(0.1, 2.0, 0.5,
+                                                                                                  modes=1600)
+    assert coarse[0] == pytest.approx(fine[0], rel=1e-3)
+
+
+def test_full_theory_forcing_of_the_progressive_pair_is_stokes_wave():
+    """The forced potential of the progressive mode with itself is Stokes' bound harmonic: with no
+    evanescent modes (modes = 0) and the paddle's excursion left out, the free wave the paddle must
+    cancel is minus the bound wave's projection; its elevation, through the second-order elevation
+    eta2 = -(1/g)(phi2_t + |grad phi1|^2 / 2 + eta1 phi1_tz), is Stokes' a2 to round-off. Checked here
+    through the paddle motion that supplies the bound wave's projection alone (1e-9: round-off of
+    cosh and sinh at kd of order 1)."""
+    height, period, depth = 0.1, 2.0, 0.5
+    k, omega = wavenumber(period, depth), 2 * math.pi / period
+    stroke = height / piston_height_over_stroke(period, depth)
+    left, per_xi2 = _free_second_harmonic_flux(stroke, period, depth, G, modes=0)
+    # with modes = 0 the excursion term is 0.5 xi1 c0 k^2 int cosh k cosh K; the forced term is what is left
+    xi1 = -0.5j * stroke
+    c0 = -omega * xi1 * math.sinh(k * depth) / (k * k * (depth / 2 + math.sinh(2 * k * depth) / (4 * k)))
+    big_k = wavenumber(period / 2, depth)
+    s = np.linspace(0.0, depth, 20001)
+    projection = np.trapezoid(np.cosh(k * s) * np.cosh(big_k * s), s)
+    excursion = 0.5 * xi1 * c0 * k * k * projection
+    forced_flux = excursion - left
+    # Stokes: phi2 = A cosh 2k(d + z) e^(2i(omega t - kx)); its x-derivative projected on cosh K(d + z)
+    projection2 = np.trapezoid(np.cosh(2 * k * s) * np.cosh(big_k * s), s)
+    amplitude = forced_flux / (-2j * k * projection2)
+    # A = (3/8) i omega a^2 / sinh^4(kd) times the phase of c0^2 relative to the eta1 = a e^(i(...)) wave
+    eta1 = -1j * omega / G * c0 * math.cosh(k * depth)
+    expected = 3 / 8 * 1j * omega * abs(eta1) ** 2 / math.sinh(k * depth) ** 4 * (eta1 / abs(eta1)) ** 2
+    assert abs(eta1) == pytest.approx(height / 2, rel=1e-12)
+    assert amplitude == pytest.approx(expected, rel=1e-6)
+
+
+def test_full_theory_first_order_modes_are_bielsels_and_havelocks():
+    """The first-order potential inside the full theory gives Biesel's progressive height and the
+    piston's evanescent near field (nearfield.py, Havelock) at the free surface: checked through the
+    free wave of a zero-height paddle motion being zero and the near field at x = 0.2 m summed from
+    the same modes (1e-9: the two sums use the same wavenumbers)."""
+    from mpisph.wavemaker.nearfield import evanescent_wavenumbers, piston_near_field
+    period, depth = 2.0, 0.5
+    omega = 2 * math.pi / period
+    kn = evanescent_wavenumbers(omega, depth, 4000)
+    # c_n cos(k_n d) e^(-k_n x) surface elevations per unit stroke, as the theory builds them
+    xi1 = -0.5j
+    k = -1j * kn
+    norm = depth / 2 + np.sin(2 * kn * depth) / (4 * kn)
+    c = -omega * xi1 * np.sinh(k * depth) / (k * k * norm)
+    eta = -1j * omega / G * c * np.cosh(k * depth) * np.exp(-kn * 0.2)
+    # Re(eta e^(i omega t)) = X0 E sin(omega t): eta = -i X0 E with X0 = 1/2
+    assert np.sum(eta) == pytest.approx(-0.5j * piston_near_field(omega, depth, 0.2), rel=1e-9)
+
+
 def test_stokes_bound_harmonic_is_the_textbook_one():
     """a2 = k a^2 (3 - sigma^2) / (4 sigma^3), sigma = tanh kd (Dean & Dalrymple), written differently."""
     for height, period, depth in [(0.11, 2.0, 0.7), (0.1, 1.0, 2.0), (0.02, 4.0, 0.3)]:
@@ -126,16 +207,20 @@ def test_stokes_bound_harmonic_is_the_textbook_one():
             k * a * a * (3 - sigma ** 2) / (4 * sigma ** 3), rel=1e-12)
 
 
-def test_second_order_piston_moves_with_both_harmonics_and_a_squared_ramp():
+@pytest.mark.parametrize("theory", ["schaffer", "madsen"])
+def test_second_order_piston_moves_with_both_harmonics_and_a_squared_ramp(theory):
     period, depth, stroke = 2.0, 0.5, 0.12
-    paddle = SecondOrderPiston(stroke, period, depth, ramp_time=4.0)
-    x2 = madsen_second_harmonic(stroke * piston_height_over_stroke(period, depth), period, depth)
+    paddle = SecondOrderPiston(stroke, period, depth, ramp_time=4.0, theory=theory)
+    height = stroke * piston_height_over_stroke(period, depth)
+    x2s, x2c = (schaffer_second_harmonic(height, period, depth) if theory == "schaffer"
+                else (madsen_second_harmonic(height, period, depth), 0.0))
     t = 6.0 + np.arange(512) * period / 512  # one period after the ramp
     x = np.array([paddle.position(s) for s in t])
     coef = np.fft.rfft(x) / 256
-    # X = (S/2) sin wt + X2 sin 2wt: rfft gives -i S/2 at bin 1 and -i X2 at bin 2 (t0 a whole period)
+    # X = (S/2) sin wt + X2s sin 2wt + X2c cos 2wt: rfft gives -i S/2 at bin 1 and X2c - i X2s at bin 2
+    # (t0 a whole period)
     assert coef[1] == pytest.approx(-0.5j * stroke, abs=1e-12)
-    assert coef[2] == pytest.approx(-1j * x2, abs=1e-12)
+    assert coef[2] == pytest.approx(x2c - 1j * x2s, abs=1e-12)
     assert np.all(np.abs(coef[3:]) < 1e-12)
     # the velocity is the derivative of the position, through the ramp too (central differences, 1e-6 s)
     for s in (0.3, 1.7, 3.9, 5.2):
@@ -144,7 +229,8 @@ def test_second_order_piston_moves_with_both_harmonics_and_a_squared_ramp():
     # the second harmonic grows with the square of the ramp: at a quarter ramp r = 0.1464
     r = 0.5 * (1 - math.cos(math.pi / 4))
     wt = 2 * math.pi / period * 1.0
-    assert paddle.position(1.0) == pytest.approx(r * stroke / 2 * math.sin(wt) + r * r * x2 * math.sin(2 * wt),
+    assert paddle.position(1.0) == pytest.approx(r * stroke / 2 * math.sin(wt)
+                                                 + r * r * (x2s * math.sin(2 * wt) + x2c * math.cos(2 * wt)),
                                                  rel=1e-12)
     assert paddle.stroke >= 2 * np.abs(x).max()
 
@@ -155,6 +241,12 @@ def test_second_order_piston_from_the_case_and_its_notes():
     assert isinstance(paddle, SecondOrderPiston)
     assert paddle.height == pytest.approx(0.11, rel=1e-12)  # the stroke from Biesel, the height back
     assert wavemaker_notes(case) == []
+    # the full theory by default, Madsen's on request
+    x2s, x2c = schaffer_second_harmonic(paddle.height, 2.0, 0.7)
+    assert paddle.second == pytest.approx(math.hypot(x2s, x2c), rel=1e-12)
+    madsen = make_wavemaker(_case("wavemaker.order=2", "wavemaker.stroke=0",
+                                  "wavemaker.second_order_theory=\"madsen\""))
+    assert madsen.second == pytest.approx(abs(madsen_second_harmonic(paddle.height, 2.0, 0.7)), rel=1e-12)
     # the seed wave's Ursell number is 6.9: well inside the second-order range
     assert 0.11 * 4.624 ** 2 / 0.7 ** 3 < URSELL_LIMIT
 

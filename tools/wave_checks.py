@@ -6,11 +6,13 @@ Each check is a case file of run/ with the overrides in CHECKS (coarser spacings
 than the case files, so that each runs in minutes); a check whose run directory already holds a
 finished run is reused. --set overrides go after each check's own (for example a finer
 particles.dx and particles.h for a resolution check, into its own --out). What each measures:
-- second_order_1, second_order_2: a regular wave H = 0.10 m, T = 2 s in 0.5 m of water on a flat
-  bed, first- and second-order piston generation. Along the flat part the second harmonic is the
-  bound (Stokes) wave plus, under first-order generation, a free wave at k(2 omega), so its amplitude
-  beats over 2 pi / (k(2 omega) - 2 k(omega)); under second-order generation it is the bound wave
-  alone, flat along the flume at Stokes' amplitude.
+- second_order_1, second_order_2, second_order_madsen: a regular wave H = 0.10 m, T = 2 s in 0.5 m of
+  water on a flat bed, first-order piston generation, second-order by full theory and by Madsen's
+  long-wave form. Along the flat part the second harmonic is the bound (Stokes) wave plus, under
+  first-order generation, a free wave at k(2 omega), so its amplitude beats over
+  2 pi / (k(2 omega) - 2 k(omega)); under second-order generation it is the bound wave alone, flat
+  along the flume at Stokes' amplitude. The measured free wave is set beside the one theory gives the
+  paddle's motion (mpisph.wavemaker.second_order.free_second_harmonic).
 - irregular: a JONSWAP sea (Hm0 0.08 m, Tp 2 s, gamma 3.3) in 0.7 m of water over the paddle's whole
   repeat period; Hm0 and Tp at the gauge 2 m from the paddle against the target, and its spectrum
   against the target within the chi-square interval of its degrees of freedom; at gauges 0.5 to 5 m
@@ -46,6 +48,8 @@ from mpisph.io.gauge_csv import ABSORBER
 from mpisph.parallel import launch
 from mpisph.wavemaker.absorption import absorption_delay, absorption_gain
 from mpisph.wavemaker.linear import piston_height_over_stroke, wavenumber
+from mpisph.wavemaker.piston import stroke_of, target_motion
+from mpisph.wavemaker.second_order import free_second_harmonic
 
 ROOT = Path(__file__).resolve().parent.parent
 QUIET = ["run.snapshot_interval=0", "run.checkpoint_interval=0", "run.progress_interval=60"]
@@ -76,6 +80,9 @@ CHECKS = {
                                                         *SECOND_ORDER]),
     "second_order_2": ("run/second_order_flume.toml", ["wavemaker.order=2", "wavemaker.absorption=false",
                                                         *SECOND_ORDER]),
+    "second_order_madsen": ("run/second_order_flume.toml", ["wavemaker.order=2", "wavemaker.absorption=false",
+                                                             "wavemaker.second_order_theory=\"madsen\"",
+                                                             *SECOND_ORDER]),
     "irregular": ("run/jonswap_flume.toml", [*SHORT_DEEP, f"gauges.elevation_x={IRREGULAR_GAUGES}",
                                              "run.t_end=168.0"]),
     "closed": ("run/depadova_test1_recommended.toml", [*CLOSED, "wavemaker.absorption=false"]),
@@ -119,8 +126,15 @@ def second_order(run_dir: Path) -> dict:
     second = result["second"]
     # Stokes' bound amplitude of each gauge's own first harmonic: the SPH wave damps along the flume
     local_stokes = np.array([harmonics.stokes_bound_amplitude(a, period, depth) for a in result["first"]])
+    # the free wave full second-order theory gives the paddle's motion (at the target height)
+    motion = target_motion(run.case)
+    x2, phase = getattr(motion, "second", 0.0), getattr(motion, "second_phase", 0.0)
+    height = stroke_of(run.case) * piston_height_over_stroke(period, depth)
+    theory = free_second_harmonic(height, period, depth, x2 * math.cos(phase), x2 * math.sin(phase))
     return {"x": result["x"].tolist(), "first": result["first"].tolist(), "second": second.tolist(),
-            "local_stokes": local_stokes.tolist(),
+            "local_stokes": local_stokes.tolist(), "free_theory": abs(theory),
+            "free_phase_deg": math.degrees(np.angle(result["free"])),
+            "free_theory_phase_deg": math.degrees(np.angle(theory)),
             "second_over_local_stokes": [float((second / local_stokes).min()), float((second / local_stokes).max())],
             "bound": abs(result["bound"]), "free": abs(result["free"]), "stokes_bound": result["stokes_bound"],
             "beat_length_m": beat, "second_spread": float((second.max() - second.min()) / result["stokes_bound"]),
@@ -307,7 +321,8 @@ def absorber_budget(closed_run, open_run, window, leaving, arriving) -> dict:
             "reading_m": abs(read), "ideal_reading_m": abs(ideal), "correction_m": abs(moved)}
 
 
-ANALYSES = {"second_order_1": second_order, "second_order_2": second_order, "irregular": irregular,
+ANALYSES = {"second_order_1": second_order, "second_order_2": second_order, "second_order_madsen": second_order,
+            "irregular": irregular,
             "closed": closed, "closed_absorbing": closed, "damping_zone": damping_zone,
             "paddle_open": lambda run_dir: {}, "paddle_closed": paddle_closed}
 
@@ -340,8 +355,9 @@ def main(argv=None) -> None:
 
 
 def second_order_figure(results: dict, path: Path) -> None:
-    """The second harmonic's amplitude along the flat part under first- and second-order generation,
-    against Stokes' bound amplitude of each run's local first harmonic."""
+    """The second harmonic's amplitude along the flat part under first- and second-order generation
+    (full theory, and Madsen's form where it was run), against Stokes' bound amplitude of each run's
+    local first harmonic."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -349,7 +365,10 @@ def second_order_figure(results: dict, path: Path) -> None:
 
     fig, ax = plt.subplots(figsize=(8, 3.6))
     for name, colour, label in (("second_order_1", "C0", "first-order paddle"),
-                                ("second_order_2", "C1", "second-order paddle (Madsen)")):
+                                ("second_order_madsen", "C2", "second-order paddle, Madsen"),
+                                ("second_order_2", "C1", "second-order paddle, full theory")):
+        if name not in results:
+            continue
         r = results[name]
         ax.plot(r["x"], r["second"], "o-", color=colour, ms=3, label=f"{label}: second harmonic")
         ax.plot(r["x"], r["local_stokes"], "--", color=colour, lw=1, label=f"{label}: Stokes' bound amplitude")

@@ -15,6 +15,7 @@ INTEGRATORS = ("predictor_corrector", "symplectic", "verlet")
 GEOMETRIES = ("tank", "dam_break", "flume")
 WAVEMAKERS = ("none", "piston", "irregular", "focused")
 SPECTRA = ("jonswap", "pierson_moskowitz")  # as mpisph.wavemaker.spectra.SPECTRA
+SECOND_ORDER_THEORIES = ("schaffer", "madsen")  # as mpisph.wavemaker.second_order.THEORIES
 # More particles than this is a typo in dx or length, not a run this code can hold in memory.
 MAX_PARTICLES = 50_000_000
 NAME_CHARS = set("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_-.")
@@ -168,8 +169,11 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "ramp_periods": _k(float, 2.0, "periods", "Length of the smooth start of the paddle motion, in "
                            "wave periods (of wavemaker.period, or of wavemaker.tp for irregular and focused "
                            "waves).", low=0.0, high=100.0),
-        "order": _k(int, 1, "", "Piston: 1 for linear (Biesel) generation, 2 to add Madsen's (1971) "
-                    "second-harmonic paddle motion that cancels the free second harmonic.", low=1, high=2),
+        "order": _k(int, 1, "", "Piston: 1 for linear (Biesel) generation, 2 to add the second-harmonic "
+                    "paddle motion that cancels the free second harmonic.", low=1, high=2),
+        "second_order_theory": _k(str, "schaffer", "", "Piston, order 2: the second-harmonic paddle motion of "
+                                  "full second-order theory (Schaffer 1996, with the evanescent modes) or of its "
+                                  "long-wave form (Madsen 1971, as DualSPHysics).", choices=SECOND_ORDER_THEORIES),
         "spectrum": _k(str, "jonswap", "", "Irregular and focused waves: the spectrum's shape.",
                        choices=SPECTRA),
         "hm0": _k(float, 0.1, "m", "Irregular waves: significant wave height Hm0 = 4 sqrt(m0).", low=0.0,

@@ -106,7 +106,7 @@ def target_motion(case):
         stroke = stroke_of(case)
         try:
             motion = SecondOrderPiston(stroke, wm.period, g.water_depth, wm.ramp_periods * wm.period,
-                                       case.physics.gravity)
+                                       case.physics.gravity, wm.second_order_theory)
         except OverflowError:  # sinh(kd)^3 overflows for very short waves
             raise CaseError(f"wavemaker.period = {wm.period:g} s is too short for second-order theory in "
                             f"{g.water_depth:g} m of water; use a longer period or wavemaker.order = 1") from None

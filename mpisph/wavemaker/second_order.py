@@ -1,18 +1,34 @@
-"""Second-order generation of regular waves by a piston (Madsen 1971, On the generation of long
-waves, J. Geophys. Res. 76; the regular-wave case of Schaffer 1996, Second-order wavemaker theory
-for irregular waves, Ocean Eng. 23).
+"""Second-order generation of regular waves by a piston: the full theory (the regular-wave case of
+Schaffer 1996, Second-order wavemaker theory for irregular waves, Ocean Eng. 23) or its long-wave
+form (Madsen 1971, On the generation of long waves, J. Geophys. Res. 76).
 
 A piston moving only X1 = (S/2) sin(omega t) makes, besides the Stokes wave it aims at, a free
 second harmonic that travels at its own, slower speed and beats with the bound one along the flume.
-Madsen cancels it by adding a second harmonic to the paddle motion,
-    X(t) = (S/2) sin(omega t) + X2 sin(2 omega t),
-    X2 = H^2 / (32 d) (3 cosh(kd) / sinh^3(kd) - 2 / m1),   m1 = H/S (Biesel),
-chosen by the volume flux through the moving paddle at second order: the water at the paddle
-moving with it, d dX2/dt = int u2 dz + X1 d/dx (c eta1), the flux of the bound Stokes harmonic,
-int u2 dz = (3/4) a^2 omega cosh(kd)/sinh^3(kd) cos 2(omega t - kx), plus the change of the
-first-order flux c eta1 over the paddle's excursion X1 (the same form DualSPHysics uses, Altomare
-et al. 2017; its 2 omega part: a steady part would walk the paddle away and is left out, as Madsen does).
-The wave it makes is Stokes' second-order wave:
+A second harmonic X2(t) = X2s sin(2 omega t) + X2c cos(2 omega t) added to the paddle motion cancels it.
+
+The full theory (`second_order_theory = "schaffer"`) solves the second-order boundary-value problem
+of potential flow in front of the paddle. The first-order potential is Biesel's progressive wave and
+the evanescent modes cos k_n(d + z) e^(-k_n x) (nearfield.py). At 2 omega the free-surface condition
+    phi2_tt + g phi2_z = -d/dt |grad phi1|^2 + (1/g) phi1_t d/dz (phi1_tt + g phi1_z)    at z = 0
+is forced by every pair of first-order modes, each pair (i, j) answered by its own forced potential
+A_ij cosh K_ij(d + z) e^(-i K_ij x), K_ij = k_i + k_j (the progressive pair is Stokes' bound wave);
+the paddle condition at the mean paddle position,
+    phi2_x(0, z) = dX2/dt - X1 phi1_xx(0, z),
+is met by the free modes at 2 omega, and the progressive free mode's amplitude is the projection of
+what the forced potentials and the paddle's excursion leave on cosh K(d + z), K = k(2 omega). X2 is
+the paddle motion that makes that projection zero. The sums over the modes converge as 1/modes (the
+corner of the paddle and the free surface is singular): MODES modes give X2 to some 1e-3.
+
+Madsen (`second_order_theory = "madsen"`) balances the depth-integrated volume flux instead,
+    X2s = H^2 / (32 d) (3 cosh(kd) / sinh^3(kd) - 2 / m1),   X2c = 0,   m1 = H/S (Biesel),
+the bound harmonic's flux int u2 dz = (3/4) a^2 omega cosh(kd)/sinh^3(kd) cos 2(omega t - kx) plus
+the change of the first-order flux c eta1 over the paddle's excursion X1 (the form DualSPHysics uses,
+Altomare et al. 2017). It is the full theory's shallow-water limit: the two agree to 1e-4 at kd = 0.05,
+and Madsen's X2 is 0.70 of the full one at kd = 0.78 (T = 2 s in 0.5 m of water), where a paddle
+driven by it leaves 30% of the free harmonic in the flume. Both leave out the steady part of the
+second-order flux, which would walk the paddle away.
+
+The wave either makes is Stokes' second-order wave:
     eta = (H/2) cos(theta) + a2 cos(2 theta),   theta = omega t - kx,
     a2 = (k H^2 / 16) cosh(kd) (2 + cosh 2kd) / sinh^3(kd).
 During the ramp r(t) the first harmonic grows with r and the second, being quadratic in the
@@ -23,9 +39,15 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from .linear import piston_height_over_stroke, wavenumber
 from .motion import half_cosine_ramp, largest_excursion
-from .nearfield import piston_near_field
+from .nearfield import evanescent_wavenumbers, piston_near_field
+
+THEORIES = ("schaffer", "madsen")
+# evanescent modes of the first-order potential in the full theory
+MODES = 200
 
 
 def madsen_second_harmonic(height: float, period: float, depth: float, gravity: float = 9.81) -> float:
@@ -33,6 +55,79 @@ def madsen_second_harmonic(height: float, period: float, depth: float, gravity: 
     kd = wavenumber(period, depth, gravity) * depth
     m1 = piston_height_over_stroke(period, depth, gravity)
     return height * height / (32.0 * depth) * (3.0 * math.cosh(kd) / math.sinh(kd) ** 3 - 2.0 / m1)
+
+
+def _cosh_product_integral(a, b, depth: float):
+    """int_0^d cosh(a s) cosh(b s) ds for complex a, b (arrays broadcast)."""
+    def sinh_over(u):
+        tiny = np.abs(u) < 1e-12
+        safe = np.where(tiny, 1.0, u)
+        return np.where(tiny, depth, np.sinh(safe * depth) / safe)
+    return 0.5 * (sinh_over(a + b) + sinh_over(a - b))
+
+
+def _free_second_harmonic_flux(stroke: float, period: float, depth: float, gravity: float, modes: int):
+    """(P, Q): the projection on cosh K(d + z) of phi2_x(0, z) that the first-order paddle
+    X1 = (S/2) sin(omega t) leaves to the free modes, P, and that a paddle motion Re(xi2 e^(2 i omega t))
+    adds per unit xi2, Q (complex amplitudes of e^(i omega t), e^(2 i omega t))."""
+    omega = 2.0 * math.pi / period
+    k = np.concatenate([[wavenumber(period, depth, gravity) + 0j],
+                        -1j * evanescent_wavenumbers(omega, depth, modes, gravity)])
+    big_k = wavenumber(0.5 * period, depth, gravity)
+    xi1 = -0.5j * stroke  # X1 = Re(xi1 e^(i omega t)) = (S/2) sin(omega t)
+    with np.errstate(over="raise", invalid="raise"):
+        try:
+            # first order: Phi = sum_j c_j cosh k_j(d + z) e^(-i k_j x), Phi_x(0, z) = i omega xi1
+            c = -omega * xi1 * np.sinh(k * depth) / (k * k * _cosh_product_integral(k, k, depth))
+            surface_phi, surface_phi_z = c * np.cosh(k * depth), c * k * np.sinh(k * depth)
+            surface_phi_x = -1j * k * surface_phi
+            # the 2 omega forcing of the free-surface condition by each pair of modes (i, j)
+            gradient_squared = np.outer(surface_phi_x, surface_phi_x) + np.outer(surface_phi_z, surface_phi_z)
+            surface_term = np.outer(surface_phi, gravity * k * k * surface_phi - omega * omega * surface_phi_z)
+            forcing = -1j * omega * gradient_squared + 0.5j * omega / gravity * surface_term
+            pair_k = k[:, None] + k[None, :]
+            forced = forcing / (gravity * pair_k * np.sinh(pair_k * depth)
+                                - 4.0 * omega * omega * np.cosh(pair_k * depth))
+            forced_flux = np.sum(-1j * pair_k * forced * _cosh_product_integral(pair_k, big_k, depth))
+            # -X1 phi1_xx(0, z): the first-order velocity's change over the paddle's excursion
+            excursion_flux = 0.5 * xi1 * np.sum(c * k * k * _cosh_product_integral(k, big_k, depth))
+            paddle_flux = 2j * omega * math.sinh(big_k * depth) / big_k
+        except FloatingPointError:
+            raise OverflowError("second-order theory overflows: the wave is too short for its depth") from None
+    return complex(excursion_flux - forced_flux), complex(paddle_flux)
+
+
+def schaffer_second_harmonic(height: float, period: float, depth: float, gravity: float = 9.81,
+                             modes: int = MODES) -> tuple[float, float]:
+    """(X2s, X2c), m: the paddle's sin(2 omega t) and cos(2 omega t) motion that cancels the free
+    second harmonic in full second-order theory, for X1 = (S/2) sin(omega t), S = H / m1."""
+    stroke = height / piston_height_over_stroke(period, depth, gravity)
+    left, per_xi2 = _free_second_harmonic_flux(stroke, period, depth, gravity, modes)
+    xi2 = -left / per_xi2  # X2 = Re(xi2 e^(2 i omega t)) = Re(xi2) cos - Im(xi2) sin
+    return -xi2.imag, xi2.real
+
+
+def free_second_harmonic(height: float, period: float, depth: float, second_sine: float = 0.0,
+                         second_cosine: float = 0.0, gravity: float = 9.81, modes: int = MODES) -> complex:
+    """The free second harmonic's complex elevation amplitude at the paddle, eta = Re(F e^(i(2 omega t
+    - K x))), that the piston X = (S/2) sin(omega t) + X2s sin(2 omega t) + X2c cos(2 omega t) makes
+    (full second-order theory): a first-order paddle's spurious wave, or what a paddle motion leaves."""
+    stroke = height / piston_height_over_stroke(period, depth, gravity)
+    left, per_xi2 = _free_second_harmonic_flux(stroke, period, depth, gravity, modes)
+    xi2 = complex(second_cosine, -second_sine)
+    big_k = wavenumber(0.5 * period, depth, gravity)
+    omega = 2.0 * math.pi / period
+    # free modes b_j cosh K_j(d + z) e^(-i K_j x): b_0 (-i K) int cosh^2 = the projection
+    b0 = (left + per_xi2 * xi2) / (-1j * big_k * complex(_cosh_product_integral(big_k, big_k, depth)))
+    return complex(-2j * omega / gravity * b0 * math.cosh(big_k * depth))
+
+
+def paddle_second_harmonic(theory: str, height: float, period: float, depth: float,
+                           gravity: float = 9.81) -> tuple[float, float]:
+    """(X2s, X2c) of the named theory (THEORIES)."""
+    if theory == "madsen":
+        return madsen_second_harmonic(height, period, depth, gravity), 0.0
+    return schaffer_second_harmonic(height, period, depth, gravity)
 
 
 def stokes_second_harmonic(height: float, period: float, depth: float, gravity: float = 9.81) -> float:
@@ -43,32 +138,36 @@ def stokes_second_harmonic(height: float, period: float, depth: float, gravity: 
 
 
 class SecondOrderPiston:
-    """X(t) = r (S/2) sin(omega t) + r^2 X2 sin(2 omega t): regular waves to second order."""
+    """X(t) = r (S/2) sin(omega t) + r^2 X2 sin(2 omega t + phase): regular waves to second order."""
 
-    def __init__(self, stroke: float, period: float, depth: float, ramp_time: float, gravity: float = 9.81):
+    def __init__(self, stroke: float, period: float, depth: float, ramp_time: float, gravity: float = 9.81,
+                 theory: str = "schaffer"):
         self.omega = 2.0 * math.pi / period
         self.first = 0.5 * stroke
         self.height = stroke * piston_height_over_stroke(period, depth, gravity)
-        self.second = madsen_second_harmonic(self.height, period, depth, gravity)
+        sine, cosine = paddle_second_harmonic(theory, self.height, period, depth, gravity)
+        self.second, self.second_phase = math.hypot(sine, cosine), math.atan2(cosine, sine)
         self.bound = stokes_second_harmonic(self.height, period, depth, gravity)
         self.wavenumber = wavenumber(period, depth, gravity)
         self.depth, self.gravity, self.ramp_time = depth, gravity, ramp_time
         self.stroke = 2.0 * largest_excursion([self.first, self.second], [self.omega, 2.0 * self.omega],
-                                              [0.0, 0.0], period)
+                                              [0.0, self.second_phase], period)
         self._near_field = {}
 
     def position(self, t: float) -> float:
         ramp, _ = half_cosine_ramp(t, self.ramp_time)
         wt = self.omega * t
-        return ramp * self.first * math.sin(wt) + ramp * ramp * self.second * math.sin(2.0 * wt)
+        return (ramp * self.first * math.sin(wt)
+                + ramp * ramp * self.second * math.sin(2.0 * wt + self.second_phase))
 
     def velocity(self, t: float) -> float:
         ramp, dramp = half_cosine_ramp(t, self.ramp_time)
         wt = self.omega * t
         w = self.omega
+        second = 2.0 * wt + self.second_phase
         return (dramp * self.first * math.sin(wt) + ramp * self.first * w * math.cos(wt)
-                + 2.0 * ramp * dramp * self.second * math.sin(2.0 * wt)
-                + ramp * ramp * self.second * 2.0 * w * math.cos(2.0 * wt))
+                + 2.0 * ramp * dramp * self.second * math.sin(second)
+                + ramp * ramp * self.second * 2.0 * w * math.cos(second))
 
     def elevation(self, t: float, x: float) -> float:
         """Stokes' wave at distance x > 0 from the paddle, with the first harmonic's evanescent near

@@ -1,6 +1,6 @@
 """Where the wave theories hold: the notes the command line prints (rank 0) before a run.
 
-- Stokes' second-order expansion (and Madsen's second-order generation built on it) holds while the
+- Stokes' second-order expansion (and the second-order generation built on it) holds while the
   second harmonic is small against the first. In shallow water a2 / a1 = 3 U / (32 pi^2) with the
   Ursell number U = H L^2 / d^3; a2 < a1 / 4 keeps the trough free of a secondary crest (beyond that
   the series no longer describes the wave, and cnoidal theory does), which is U < 8 pi^2 / 3 = 26.3,
