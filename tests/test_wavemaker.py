@@ -29,10 +29,11 @@ from mpisph.state import FIELDS, FLUID, WALL
 from mpisph.wavemaker.absorption import (ActiveAbsorber, BandPass, Separation, absorption_gain,
                                          absorption_reflection_coefficient)
 from mpisph.wavemaker.irregular import component_frequencies
-from mpisph.wavemaker.linear import piston_height_over_stroke, wavenumber
+from mpisph.wavemaker.linear import group_velocity, piston_height_over_stroke, wavenumber
 from mpisph.wavemaker.nearfield import evanescent_wavenumbers
 from mpisph.wavemaker.piston import Piston, Still, make_wavemaker
-from mpisph.wavemaker.second_order import (SecondOrderPiston, _free_second_harmonic_flux, free_second_harmonic,
+from mpisph.wavemaker.pairs import Components, bound_wave, cancelling_motion
+from mpisph.wavemaker.second_order import (SecondOrderPiston, free_second_harmonic,
                                            madsen_second_harmonic, schaffer_second_harmonic,
                                            stokes_second_harmonic)
 from mpisph.wavemaker.series import HEADER, write_paddle_series
@@ -150,33 +151,71 @@ def test_full_second_order_theory_departs_from_madsen_in_intermediate_depth():
     assert coarse[0] == pytest.approx(fine[0], rel=1e-3)
 
 
-def test_full_theory_forcing_of_the_progressive_pair_is_stokes_wave():
-    """The forced potential of the progressive mode with itself is Stokes' bound harmonic: with no
-    evanescent modes (modes = 0) and the paddle's excursion left out, the free wave the paddle must
-    cancel is minus the bound wave's projection; its elevation, through the second-order elevation
-    eta2 = -(1/g)(phi2_t + |grad phi1|^2 / 2 + eta1 phi1_tz), is Stokes' a2 to round-off. Checked here
-    through the paddle motion that supplies the bound wave's projection alone (1e-9: round-off of
-    cosh and sinh at kd of order 1)."""
-    height, period, depth = 0.1, 2.0, 0.5
-    k, omega = wavenumber(period, depth), 2 * math.pi / period
-    stroke = height / piston_height_over_stroke(period, depth)
-    left, per_xi2 = _free_second_harmonic_flux(stroke, period, depth, G, modes=0)
-    # with modes = 0 the excursion term is 0.5 xi1 c0 k^2 int cosh k cosh K; the forced term is what is left
-    xi1 = -0.5j * stroke
-    c0 = -omega * xi1 * math.sinh(k * depth) / (k * k * (depth / 2 + math.sinh(2 * k * depth) / (4 * k)))
-    big_k = wavenumber(period / 2, depth)
-    s = np.linspace(0.0, depth, 20001)
-    projection = np.trapezoid(np.cosh(k * s) * np.cosh(big_k * s), s)
-    excursion = 0.5 * xi1 * c0 * k * k * projection
-    forced_flux = excursion - left
-    # Stokes: phi2 = A cosh 2k(d + z) e^(2i(omega t - kx)); its x-derivative projected on cosh K(d + z)
-    projection2 = np.trapezoid(np.cosh(2 * k * s) * np.cosh(big_k * s), s)
-    amplitude = forced_flux / (-2j * k * projection2)
-    # A = (3/8) i omega a^2 / sinh^4(kd) times the phase of c0^2 relative to the eta1 = a e^(i(...)) wave
-    eta1 = -1j * omega / G * c0 * math.cosh(k * depth)
-    expected = 3 / 8 * 1j * omega * abs(eta1) ** 2 / math.sinh(k * depth) ** 4 * (eta1 / abs(eta1)) ** 2
-    assert abs(eta1) == pytest.approx(height / 2, rel=1e-12)
-    assert amplitude == pytest.approx(expected, rel=1e-6)
+def test_second_order_sea_adds_sum_and_difference_waves_quadratic_in_the_height():
+    """wavemaker.order = 2 for an irregular sea keeps the first-order motion and adds, ramped with r^2,
+    components at the sums and differences of the first-order frequencies: whole multiples of df
+    (so the motion repeats, with no mean), from df to 2 f_max. Halving Hm0 halves the first order and
+    quarters the second (1e-12: the theory is exactly quadratic). The stroke bounds the motion."""
+    few = IRREGULAR[:-1] + ["wavemaker.components=40"]
+    first, second = make_wavemaker(_case(*few)), make_wavemaker(_case(*few, "wavemaker.order=2"))
+    assert np.array_equal(first.amplitude, second.amplitude) and np.array_equal(first.phase, second.phase)
+    df = 1.0 / second.repeat_period
+    multiples = second.second_omega / (2 * math.pi * df)
+    assert np.allclose(multiples, np.rint(multiples), atol=1e-9)
+    assert second.second_omega.min() == pytest.approx(2 * math.pi * df, rel=1e-9)
+    assert second.second_omega.max() == pytest.approx(2 * first.omega.max(), rel=1e-9)
+    half = make_wavemaker(_case(*few, "wavemaker.order=2", "wavemaker.hm0=0.04"))
+    assert np.allclose(half.second_amplitude, second.second_amplitude / 4, rtol=1e-12, atol=0)
+    t = np.linspace(0.0, 2 * second.repeat_period, 8000, endpoint=False)
+    x = np.array([second.position(s) for s in t])
+    assert 2 * np.abs(x).max() <= second.stroke
+    # over a whole repeat period after the ramp every component completes whole cycles: no mean
+    assert abs(x[4000:].mean()) < 1e-12
+    for s in (0.7, 3.1, 41.0):  # through the ramp and after it
+        assert second.velocity(s) == pytest.approx((second.position(s + 1e-6) - second.position(s - 1e-6)) / 2e-6,
+                                                    abs=1e-6)
+
+
+def test_bound_wave_of_a_self_pair_is_stokes_harmonic():
+    """The forced potential of the progressive mode with itself, through the second-order elevation
+    eta2 = -(1/g)(phi2_t + |grad phi1|^2 / 2 + eta1 phi1_tz), is Stokes' bound harmonic a2, twice the
+    first harmonic's phase (1e-12: the same closed form, written differently)."""
+    for height, period, depth in [(0.1, 2.0, 0.5), (0.11, 2.0, 0.7), (0.05, 1.0, 2.0)]:
+        stroke = height / piston_height_over_stroke(period, depth)
+        wave = Components([2 * math.pi / period], [-0.5j * stroke], depth, G, 0)
+        bound = bound_wave(wave, wave, [True])[0]
+        first = -1j * wave.omega[0] / G * wave.surface()[0][0, 0]  # eta1 at x = 0
+        assert abs(first) == pytest.approx(height / 2, rel=1e-12)
+        assert bound == pytest.approx(stokes_second_harmonic(height, period, depth) * (first / abs(first)) ** 2,
+                                      rel=1e-12)
+
+
+def test_bound_long_wave_is_longuet_higgins_and_stewarts():
+    """Two components of amplitude a at f and f (1 - eps): the difference pair's bound wave tends, as
+    eps -> 0, to Longuet-Higgins & Stewart's (1962) long wave under the group, forced by the radiation
+    stress, eta_b = -g a1 a2 (2 c_g / c - 1/2) / (g d - c_g^2), a trough under the highest waves.
+    Within 1% at eps = 0.003 (measured 0.3%: the difference is O(eps))."""
+    depth, frequency, a, eps = 0.7, 0.5, 0.01, 0.003
+    frequencies = np.array([frequency, frequency * (1 - eps)])
+    stroke = np.array([2 * a / piston_height_over_stroke(1 / f, depth) for f in frequencies])
+    waves = Components(2 * math.pi * frequencies, -0.5j * stroke, depth, G, 0)
+    bound = bound_wave(waves.take([0]), waves.conjugate().take([1]), [False])[0]
+    k, cg = wavenumber(1 / frequency, depth), group_velocity(1 / frequency, depth)
+    n = cg * k / (2 * math.pi * frequency)
+    expected = G * a * a * (2 * n - 0.5) / (G * depth - cg * cg)
+    assert abs(bound) == pytest.approx(expected, rel=0.01)
+    assert abs(np.angle(bound)) == pytest.approx(math.pi, abs=1e-9)  # both components' crests at t = 0
+
+
+def test_sum_pair_of_nearly_equal_components_is_twice_the_self_pair():
+    """(a e^(i w1 t) + a e^(i w2 t))^2 holds the cross term twice: as w2 -> w1 the sum pair's
+    cancelling motion tends to twice the self pair's (1e-3 at w2 = w1 (1 - 1e-5), the difference
+    O(1e-5) times the frequency derivative, against the 20 modes' own error of ~1e-3)."""
+    omega = 2 * math.pi * np.array([0.5, 0.5 * (1 - 1e-5)])
+    waves = Components(omega, [-0.01j, -0.01j], 0.7, G, 20)
+    self_pair = cancelling_motion(waves.take([0]), waves.take([0]), [True])[0]
+    cross = cancelling_motion(waves.take([0]), waves.take([1]), [False])[0]
+    assert cross == pytest.approx(2 * self_pair, rel=1e-4)
 
 
 def test_full_theory_first_order_modes_are_bielsels_and_havelocks():
@@ -654,7 +693,9 @@ BAD_INPUT = [
      "lower wavemaker.f_max"),
     ("stroke-beyond-the-flume", IRREGULAR + ["wavemaker.hm0=0.5", "geometry.length=1.5",
                                              "geometry.bottom_x=[0.0]", "geometry.bottom_z=[0.0]"], "lower the waves"),
-    ("second-order-irregular", IRREGULAR + ["wavemaker.order=2"], "use wavemaker.order = 1"),
+    ("madsen-irregular", IRREGULAR + ["wavemaker.order=2", 'wavemaker.second_order_theory="madsen"'],
+     "use second_order_theory = 'schaffer'"),
+    ("second-order-still-paddle", ['wavemaker.kind="none"', "wavemaker.order=2"], "use wavemaker.order = 1"),
     ("second-order-too-short", ["wavemaker.order=2", "wavemaker.period=0.05", "wavemaker.stroke=0"],
      "use a longer period"),
     ("focus-beyond-the-wall", FOCUSED[:2] + ["wavemaker.focus_x=40.0"], "focus the group inside the flume"),

@@ -88,9 +88,11 @@ def check_waves(case) -> None:
     """What the wavemaker keys say of each other and of the flume (the physics is checked where the
     paddle motion is built, mpisph.wavemaker.piston.make_wavemaker)."""
     wm, g = case.wavemaker, case.geometry
-    if wm.order == 2 and wm.kind != "piston":
-        raise CaseError(f"wavemaker.order = 2 is for regular waves (wavemaker.kind = 'piston'), not "
-                        f"'{wm.kind}'; use wavemaker.order = 1")
+    if wm.order == 2 and wm.kind == "none":
+        raise CaseError("wavemaker.order = 2 needs a moving paddle; set wavemaker.kind or use wavemaker.order = 1")
+    if wm.order == 2 and wm.second_order_theory == "madsen" and wm.kind != "piston":
+        raise CaseError(f"wavemaker.second_order_theory = 'madsen' is for regular waves (wavemaker.kind = "
+                        f"'piston'), not '{wm.kind}'; use second_order_theory = 'schaffer'")
     if wm.absorption and g.kind != "flume":
         raise CaseError("wavemaker.absorption = true needs the paddle of geometry.kind = 'flume'")
     if wm.kind in ("irregular", "focused"):

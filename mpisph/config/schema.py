@@ -169,8 +169,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "ramp_periods": _k(float, 2.0, "periods", "Length of the smooth start of the paddle motion, in "
                            "wave periods (of wavemaker.period, or of wavemaker.tp for irregular and focused "
                            "waves).", low=0.0, high=100.0),
-        "order": _k(int, 1, "", "Piston: 1 for linear (Biesel) generation, 2 to add the second-harmonic "
-                    "paddle motion that cancels the free second harmonic.", low=1, high=2),
+        "order": _k(int, 1, "", "1 for linear (Biesel) generation, 2 to add the second-order paddle motion "
+                    "that cancels the spurious free waves: a regular wave's second harmonic, an irregular "
+                    "sea's or focused group's sum- and difference-frequency waves.", low=1, high=2),
         "second_order_theory": _k(str, "schaffer", "", "Piston, order 2: the second-harmonic paddle motion of "
                                   "full second-order theory (Schaffer 1996, with the evanescent modes) or of its "
                                   "long-wave form (Madsen 1971, as DualSPHysics).", choices=SECOND_ORDER_THEORIES),

@@ -6,8 +6,10 @@ mpisph.wavemaker.spectra, JONSWAP or Pierson-Moskowitz by Hm0 and Tp) or Rayleig
 E[a_j^2] = 2 S(f_j) df (the random-amplitude model, Tucker et al. 1984), and of a phase drawn
 uniformly from [0, 2 pi) by a generator seeded with wavemaker.seed (phases first, then amplitudes,
 so a seed gives the same phases either way). Each is made by the piston through Biesel's transfer
-function (linear.py): X_j = a_j / (H/S)_j, first order (the second-order bound long waves of
-Schaffer 1996 are not generated). Whole multiples of df make the motion repeat after 1/df: no
+function (linear.py): X_j = a_j / (H/S)_j; with wavemaker.order = 2 the paddle adds the second-order
+motion of every sum and difference pair of components that cancels their free waves (pairs.py,
+Schaffer 1996), so the sea carries its bound long waves and bound superharmonics and no spurious
+free ones. Whole multiples of df make the motion repeat after 1/df: no
 mean displacement over that period, and its largest excursion is known exactly (motion.py).
 A half-cosine ramp of wavemaker.ramp_periods peak periods starts it.
 """
@@ -21,6 +23,7 @@ import numpy as np
 from ..config.checks import frequency_range
 from ..errors import CaseError
 from .motion import HarmonicMotion
+from .pairs import SEA_MODES
 from .spectra import spectral_moment, spectrum
 
 # the components' discrete energy must be this close to the range's (the grid resolves the peak)
@@ -84,10 +87,11 @@ def piston_components(case, f, wave_amplitude, phase) -> HarmonicMotion:
     df = f[1] - f[0]
     try:
         return HarmonicMotion(2.0 * np.pi * f, wave_amplitude, phase, wm.ramp_periods * wm.tp, g.water_depth,
-                              case.physics.gravity, repeat_period=1.0 / df)
+                              case.physics.gravity, repeat_period=1.0 / df,
+                              second_order_modes=SEA_MODES if wm.order == 2 else 0)
     except (OverflowError, ZeroDivisionError):  # cosh(2kd) overflows for very short waves
         raise CaseError(f"wavemaker.f_max = {f[-1]:g} Hz is too high for piston theory in {g.water_depth:g} m "
-                        f"of water; lower wavemaker.f_max") from None
+                        f"of water; lower wavemaker.f_max (or use wavemaker.order = 1)") from None
 
 
 def irregular_motion(case) -> HarmonicMotion:

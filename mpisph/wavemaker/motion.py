@@ -23,6 +23,7 @@ import numpy as np
 
 from .linear import piston_height_over_stroke, wavenumber
 from .nearfield import piston_near_field
+from .pairs import second_order_components
 
 # samples per period of the fastest component when searching for the largest excursion
 SAMPLES_PER_PERIOD = 128
@@ -60,14 +61,19 @@ def largest_excursion(amplitude, omega, phase, repeat_period: float) -> float:
 
 
 class HarmonicMotion:
-    """X(t) = r(t) sum_j X_j sin(omega_j t + phi_j): irregular seas and focused groups.
+    """X(t) = r(t) sum_j X_j sin(omega_j t + phi_j) + r(t)^2 sum_l Y_l sin(Omega_l t + psi_l): irregular
+    seas and focused groups, to first or second order.
 
     omega (rad/s), wave_amplitude a_j (m) and phase (rad) of each component; depth (m) and gravity
     give k_j and the paddle amplitude X_j = a_j / F_j; repeat_period (s) is 2 pi over the greatest
-    common divisor of the omega_j (1/df)."""
+    common divisor of the omega_j (1/df). second_order_modes > 0 adds the second-order motion
+    (Omega_l, Y_l, psi_l) of mpisph.wavemaker.pairs with that many evanescent modes: the sum and
+    difference frequencies' paddle motion that cancels their free waves, ramped with r^2 as it is
+    quadratic in the heights. The stroke is then twice the first order's largest excursion plus the
+    second order's, a bound that holds through the ramp too."""
 
     def __init__(self, omega, wave_amplitude, phase, ramp_time: float, depth: float, gravity: float,
-                 repeat_period: float):
+                 repeat_period: float, second_order_modes: int = 0):
         self.omega = np.ascontiguousarray(omega, dtype=np.float64)
         self.wave_amplitude = np.ascontiguousarray(wave_amplitude, dtype=np.float64)
         self.phase = np.ascontiguousarray(phase, dtype=np.float64)
@@ -79,17 +85,27 @@ class HarmonicMotion:
         self.transfer = np.array([piston_height_over_stroke(T, depth, gravity) for T in periods])
         self.amplitude = self.wave_amplitude / self.transfer
         self.stroke = 2.0 * largest_excursion(self.amplitude, self.omega, self.phase, repeat_period)
+        self.second_omega = self.second_amplitude = self.second_phase = np.zeros(0)
+        if second_order_modes > 0:
+            self.second_omega, self.second_amplitude, self.second_phase = second_order_components(
+                self.omega, self.amplitude, self.phase, depth, gravity, repeat_period, second_order_modes)
+            self.stroke += 2.0 * largest_excursion(self.second_amplitude, self.second_omega, self.second_phase,
+                                                   repeat_period)
         self._near_field = {}
 
     def position(self, t: float) -> float:
         ramp, _ = half_cosine_ramp(t, self.ramp_time)
-        return ramp * float(self.amplitude @ np.sin(self.omega * t + self.phase))
+        second = float(self.second_amplitude @ np.sin(self.second_omega * t + self.second_phase))
+        return ramp * float(self.amplitude @ np.sin(self.omega * t + self.phase)) + ramp * ramp * second
 
     def velocity(self, t: float) -> float:
         ramp, dramp = half_cosine_ramp(t, self.ramp_time)
         angle = self.omega * t + self.phase
+        second = self.second_omega * t + self.second_phase
         return (dramp * float(self.amplitude @ np.sin(angle))
-                + ramp * float((self.amplitude * self.omega) @ np.cos(angle)))
+                + ramp * float((self.amplitude * self.omega) @ np.cos(angle))
+                + 2.0 * ramp * dramp * float(self.second_amplitude @ np.sin(second))
+                + ramp * ramp * float((self.second_amplitude * self.second_omega) @ np.cos(second)))
 
     def elevation(self, t: float, x: float) -> float:
         """The linear elevation at distance x > 0 in front of the paddle: progressive waves and

@@ -6,8 +6,8 @@ A piston moving only X1 = (S/2) sin(omega t) makes, besides the Stokes wave it a
 second harmonic that travels at its own, slower speed and beats with the bound one along the flume.
 A second harmonic X2(t) = X2s sin(2 omega t) + X2c cos(2 omega t) added to the paddle motion cancels it.
 
-The full theory (`second_order_theory = "schaffer"`) solves the second-order boundary-value problem
-of potential flow in front of the paddle. The first-order potential is Biesel's progressive wave and
+The full theory (`second_order_theory = "schaffer"`; the machinery is pairs.py's, for the component
+with itself) solves the second-order boundary-value problem of potential flow in front of the paddle. The first-order potential is Biesel's progressive wave and
 the evanescent modes cos k_n(d + z) e^(-k_n x) (nearfield.py). At 2 omega the free-surface condition
     phi2_tt + g phi2_z = -d/dt |grad phi1|^2 + (1/g) phi1_t d/dz (phi1_tt + g phi1_z)    at z = 0
 is forced by every pair of first-order modes, each pair (i, j) answered by its own forced potential
@@ -39,11 +39,11 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 
 from .linear import piston_height_over_stroke, wavenumber
 from .motion import half_cosine_ramp, largest_excursion
-from .nearfield import evanescent_wavenumbers, piston_near_field
+from .nearfield import piston_near_field
+from .pairs import Components, cancelling_motion, free_wave
 
 THEORIES = ("schaffer", "madsen")
 # evanescent modes of the first-order potential in the full theory
@@ -57,54 +57,19 @@ def madsen_second_harmonic(height: float, period: float, depth: float, gravity: 
     return height * height / (32.0 * depth) * (3.0 * math.cosh(kd) / math.sinh(kd) ** 3 - 2.0 / m1)
 
 
-def _cosh_product_integral(a, b, depth: float):
-    """int_0^d cosh(a s) cosh(b s) ds for complex a, b (arrays broadcast)."""
-    def sinh_over(u):
-        tiny = np.abs(u) < 1e-12
-        safe = np.where(tiny, 1.0, u)
-        return np.where(tiny, depth, np.sinh(safe * depth) / safe)
-    return 0.5 * (sinh_over(a + b) + sinh_over(a - b))
-
-
-def _free_second_harmonic_flux(stroke: float, period: float, depth: float, gravity: float, modes: int):
-    """(P, Q): the projection on cosh K(d + z) of phi2_x(0, z) that the first-order paddle
-    X1 = (S/2) sin(omega t) leaves to the free modes, P, and that a paddle motion Re(xi2 e^(2 i omega t))
-    adds per unit xi2, Q (complex amplitudes of e^(i omega t), e^(2 i omega t))."""
-    omega = 2.0 * math.pi / period
-    k = np.concatenate([[wavenumber(period, depth, gravity) + 0j],
-                        -1j * evanescent_wavenumbers(omega, depth, modes, gravity)])
-    big_k = wavenumber(0.5 * period, depth, gravity)
-    xi1 = -0.5j * stroke  # X1 = Re(xi1 e^(i omega t)) = (S/2) sin(omega t)
-    with np.errstate(over="raise", invalid="raise"):
-        try:
-            # first order: Phi = sum_j c_j cosh k_j(d + z) e^(-i k_j x), Phi_x(0, z) = i omega xi1
-            c = -omega * xi1 * np.sinh(k * depth) / (k * k * _cosh_product_integral(k, k, depth))
-            surface_phi, surface_phi_z = c * np.cosh(k * depth), c * k * np.sinh(k * depth)
-            surface_phi_x = -1j * k * surface_phi
-            # the 2 omega forcing of the free-surface condition by each pair of modes (i, j)
-            gradient_squared = np.outer(surface_phi_x, surface_phi_x) + np.outer(surface_phi_z, surface_phi_z)
-            surface_term = np.outer(surface_phi, gravity * k * k * surface_phi - omega * omega * surface_phi_z)
-            forcing = -1j * omega * gradient_squared + 0.5j * omega / gravity * surface_term
-            pair_k = k[:, None] + k[None, :]
-            forced = forcing / (gravity * pair_k * np.sinh(pair_k * depth)
-                                - 4.0 * omega * omega * np.cosh(pair_k * depth))
-            forced_flux = np.sum(-1j * pair_k * forced * _cosh_product_integral(pair_k, big_k, depth))
-            # -X1 phi1_xx(0, z): the first-order velocity's change over the paddle's excursion
-            excursion_flux = 0.5 * xi1 * np.sum(c * k * k * _cosh_product_integral(k, big_k, depth))
-            paddle_flux = 2j * omega * math.sinh(big_k * depth) / big_k
-        except FloatingPointError:
-            raise OverflowError("second-order theory overflows: the wave is too short for its depth") from None
-    return complex(excursion_flux - forced_flux), complex(paddle_flux)
+def _self_pair(height: float, period: float, depth: float, gravity: float, modes: int) -> Components:
+    """The first-order piston X1 = (S/2) sin(omega t), S = H / m1, as one component."""
+    stroke = height / piston_height_over_stroke(period, depth, gravity)
+    return Components([2.0 * math.pi / period], [-0.5j * stroke], depth, gravity, modes)
 
 
 def schaffer_second_harmonic(height: float, period: float, depth: float, gravity: float = 9.81,
                              modes: int = MODES) -> tuple[float, float]:
     """(X2s, X2c), m: the paddle's sin(2 omega t) and cos(2 omega t) motion that cancels the free
     second harmonic in full second-order theory, for X1 = (S/2) sin(omega t), S = H / m1."""
-    stroke = height / piston_height_over_stroke(period, depth, gravity)
-    left, per_xi2 = _free_second_harmonic_flux(stroke, period, depth, gravity, modes)
-    xi2 = -left / per_xi2  # X2 = Re(xi2 e^(2 i omega t)) = Re(xi2) cos - Im(xi2) sin
-    return -xi2.imag, xi2.real
+    wave = _self_pair(height, period, depth, gravity, modes)
+    xi2 = complex(cancelling_motion(wave, wave, [True])[0])
+    return -xi2.imag, xi2.real  # X2 = Re(xi2 e^(2 i omega t)) = Re(xi2) cos - Im(xi2) sin
 
 
 def free_second_harmonic(height: float, period: float, depth: float, second_sine: float = 0.0,
@@ -112,14 +77,8 @@ def free_second_harmonic(height: float, period: float, depth: float, second_sine
     """The free second harmonic's complex elevation amplitude at the paddle, eta = Re(F e^(i(2 omega t
     - K x))), that the piston X = (S/2) sin(omega t) + X2s sin(2 omega t) + X2c cos(2 omega t) makes
     (full second-order theory): a first-order paddle's spurious wave, or what a paddle motion leaves."""
-    stroke = height / piston_height_over_stroke(period, depth, gravity)
-    left, per_xi2 = _free_second_harmonic_flux(stroke, period, depth, gravity, modes)
-    xi2 = complex(second_cosine, -second_sine)
-    big_k = wavenumber(0.5 * period, depth, gravity)
-    omega = 2.0 * math.pi / period
-    # free modes b_j cosh K_j(d + z) e^(-i K_j x): b_0 (-i K) int cosh^2 = the projection
-    b0 = (left + per_xi2 * xi2) / (-1j * big_k * complex(_cosh_product_integral(big_k, big_k, depth)))
-    return complex(-2j * omega / gravity * b0 * math.cosh(big_k * depth))
+    wave = _self_pair(height, period, depth, gravity, modes)
+    return complex(free_wave(wave, wave, [True], complex(second_cosine, -second_sine))[0])
 
 
 def paddle_second_harmonic(theory: str, height: float, period: float, depth: float,
