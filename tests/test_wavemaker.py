@@ -137,7 +137,7 @@ def test_full_second_order_theory_departs_from_madsen_in_intermediate_depth():
     """At kd = 0.78 (T = 2 s, d = 0.5 m) the full theory asks 1.44 times Madsen's X2, nearly in
     phase (1.1 degrees), and Madsen's motion leaves 0.31 of a first-order paddle's free harmonic;
     X2 is quadratic in the height. The values are this implementation's, converged in the modes
-    (200 against 1600 modes: 3e-4), recorded so a change of the theory shows."""
+    (200 against 1600 modes: 3e-6), recorded so a change of the theory shows."""
     sine, cosine = schaffer_second_harmonic(0.1, 2.0, 0.5)
     assert sine / madsen_second_harmonic(0.1, 2.0, 0.5) == pytest.approx(1.441, abs=0.002)
     assert math.degrees(math.atan2(cosine, sine)) == pytest.approx(1.06, abs=0.05)
@@ -148,7 +148,7 @@ def test_full_second_order_theory_departs_from_madsen_in_intermediate_depth():
     assert abs(free_second_harmonic(0.1, 2.0, 0.5, sine, cosine)) < 1e-12 * first_order
     coarse, fine = schaffer_second_harmonic(0.1, 2.0, 0.5, modes=200), schaffer_second_harmonic(0.1, 2.0, 0.5,
                                                                                                   modes=1600)
-    assert coarse[0] == pytest.approx(fine[0], rel=1e-3)
+    assert coarse[0] == pytest.approx(fine[0], rel=1e-5)
 
 
 def test_second_order_sea_adds_sum_and_difference_waves_quadratic_in_the_height():
@@ -205,6 +205,24 @@ def test_bound_long_wave_is_longuet_higgins_and_stewarts():
     expected = G * a * a * (2 * n - 0.5) / (G * depth - cg * cg)
     assert abs(bound) == pytest.approx(expected, rel=0.01)
     assert abs(np.angle(bound)) == pytest.approx(math.pi, abs=1e-9)  # both components' crests at t = 0
+
+
+def test_difference_pair_motion_supplies_the_long_wave_flux():
+    """Mass conservation between the paddle and the far field: as the two frequencies close, the
+    near field's storage (i delta-omega times a finite volume) vanishes and the paddle's flux,
+    d dX2/dt plus d/dt (X1 eta1) at the difference frequency, must carry the bound long wave's,
+    c_g eta_b; the first is O(1/eps) and the second O(1), so xi2 -> c_g eta_b / (i delta-omega d).
+    At eps = 0.001 with 100 modes within 0.5% (measured 0.04% at f = 0.5 Hz, 0.09% at 1 Hz: O(eps)
+    and the modes' O(1/M^2)); without the evanescent modes 16% and 440% off, which is why they are there."""
+    depth, a, eps = 0.7, 0.01, 0.001
+    for frequency in (0.5, 1.0):
+        frequencies = np.array([frequency, frequency * (1 - eps)])
+        stroke = np.array([2 * a / piston_height_over_stroke(1 / f, depth) for f in frequencies])
+        waves = Components(2 * math.pi * frequencies, -0.5j * stroke, depth, G, 100)
+        faster, slower = waves.take([0]), waves.conjugate().take([1])
+        xi2 = cancelling_motion(faster, slower, [False])[0]
+        flux = group_velocity(1 / frequency, depth) * bound_wave(faster, slower, [False])[0]
+        assert xi2 == pytest.approx(flux / (1j * 2 * math.pi * frequency * eps * depth), rel=0.005)
 
 
 def test_sum_pair_of_nearly_equal_components_is_twice_the_self_pair():

@@ -19,7 +19,7 @@ is met by the free modes at the pair's frequency. The progressive free mode's am
 projection of what the forced potentials and the paddle's excursion leave on cosh K(d + z), K the
 free wavenumber of the pair's frequency; the paddle motion Re(xi2 e^(i omega t)) that makes it zero
 cancels the spurious free wave. The sums over the modes converge as 1/modes (the corner of the
-paddle and the free surface is singular).
+paddle and the free surface is singular), and are extrapolated from modes and modes / 2.
 """
 
 from __future__ import annotations
@@ -34,8 +34,8 @@ from .nearfield import evanescent_wavenumbers
 # pairs of components evaluated at once (the mode-pair arrays are pairs x (modes + 1)^2)
 PAIRS_PER_CHUNK = 1024
 # evanescent modes for a sea of many components: the second-order motion of run/jonswap_flume.toml's
-# 200 components with 20 modes is within 0.2% (RMS) of 40's, 4.7 s against 16 s to compute
-SEA_MODES = 20
+# 200 components with 10 modes (extrapolated with 5) is within 0.08% (RMS) of 40's, 4 s against 23 s
+SEA_MODES = 10
 
 
 def cosh_product_integral(a, b, depth: float):
@@ -75,9 +75,14 @@ class Components:
         return Components(self.omega[index], self.xi[index], self.depth, self.gravity, 0,
                           _modes=(self.k[index], self.c[index]))
 
+    def modes(self, which: slice) -> Components:
+        """The same components with only the modes `which` (the progressive one is mode 0)."""
+        return Components(self.omega, self.xi, self.depth, self.gravity, 0,
+                          _modes=(self.k[:, which], self.c[:, which]))
+
     def progressive(self) -> Components:
         """The progressive modes alone: the far field."""
-        return Components(self.omega, self.xi, self.depth, self.gravity, 0, _modes=(self.k[:, :1], self.c[:, :1]))
+        return self.modes(slice(0, 1))
 
     def surface(self):
         """Phi, Phi_x, Phi_z, Phi_zz of each mode at x = 0, z = 0."""
@@ -100,7 +105,21 @@ def _pair_projections(a: Components, b: Components, same):
     """(left, per_xi2, K): for each pair (a_p, b_p) at frequency omega_a + omega_b (> 0), the projection
     on cosh K(d + z) of phi2_x(0, z) that the first-order motion leaves to the free modes, and the
     projection of a paddle motion Re(xi2 e^(i omega t)) per unit xi2. same: a_p and b_p are one
-    component (a self pair: one ordered product instead of two)."""
+    component (a self pair: one ordered product instead of two).
+
+    The sums over M modes converge as 1/M, so `left` is extrapolated from M and M/2 modes,
+    2 left(M) - left(M/2), which leaves O(1/M^2)."""
+    modes = a.k.shape[1] - 1
+    left, per_xi2, big_k = _pair_projections_of(a, b, same)
+    if modes >= 2:
+        half = slice(0, modes // 2 + 1)
+        coarse, _, _ = _pair_projections_of(a.modes(half), b.modes(half), same)
+        left = 2.0 * left - coarse
+    return left, per_xi2, big_k
+
+
+def _pair_projections_of(a: Components, b: Components, same):
+    """_pair_projections with the modes as they are."""
     depth, gravity = a.depth, a.gravity
     omega = a.omega + b.omega
     frequencies, which = np.unique(omega, return_inverse=True)

@@ -17,7 +17,8 @@ the paddle condition at the mean paddle position,
 is met by the free modes at 2 omega, and the progressive free mode's amplitude is the projection of
 what the forced potentials and the paddle's excursion leave on cosh K(d + z), K = k(2 omega). X2 is
 the paddle motion that makes that projection zero. The sums over the modes converge as 1/modes (the
-corner of the paddle and the free surface is singular): MODES modes give X2 to some 1e-3.
+corner of the paddle and the free surface is singular); extrapolated from MODES and MODES / 2 modes
+they give X2 to some 1e-5.
 
 Madsen (`second_order_theory = "madsen"`) balances the depth-integrated volume flux instead,
     X2s = H^2 / (32 d) (3 cosh(kd) / sinh^3(kd) - 2 / m1),   X2c = 0,   m1 = H/S (Biesel),
