@@ -107,14 +107,14 @@ def _pair_projections(a: Components, b: Components, same):
     projection of a paddle motion Re(xi2 e^(i omega t)) per unit xi2. same: a_p and b_p are one
     component (a self pair: one ordered product instead of two).
 
-    The sums over M modes converge as 1/M, so `left` is extrapolated from M and M/2 modes,
-    2 left(M) - left(M/2), which leaves O(1/M^2)."""
+    The sums over M modes converge as 1/M, left(M) = left + C / M, so `left` is extrapolated from M
+    and m = M // 2 modes, (M left(M) - m left(m)) / (M - m), which leaves O(1/M^2)."""
     modes = a.k.shape[1] - 1
     left, per_xi2, big_k = _pair_projections_of(a, b, same)
     if modes >= 2:
-        half = slice(0, modes // 2 + 1)
-        coarse, _, _ = _pair_projections_of(a.modes(half), b.modes(half), same)
-        left = 2.0 * left - coarse
+        half = modes // 2
+        coarse, _, _ = _pair_projections_of(a.modes(slice(0, half + 1)), b.modes(slice(0, half + 1)), same)
+        left = (modes * left - half * coarse) / (modes - half)
     return left, per_xi2, big_k
 
 
