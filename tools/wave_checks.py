@@ -126,19 +126,39 @@ def second_order(run_dir: Path) -> dict:
     second = result["second"]
     # Stokes' bound amplitude of each gauge's own first harmonic: the SPH wave damps along the flume
     local_stokes = np.array([harmonics.stokes_bound_amplitude(a, period, depth) for a in result["first"]])
+    # the free part with its wavenumber left free: does linear theory's k(2 omega) describe the record?
+    gauges, x, _, win = harmonics.steady_flat_gauges(run, names, "second_order", result["window"])
+    complex_second = np.array([harmonics.harmonic_amplitudes(run.time, run.eta(g["name"]), period, win.start,
+                                                             win.end)[1] for g in gauges])
+    scan = free_wavenumber_scan(x, complex_second, result["k_bound"], result["k_free"])
     # the free wave full second-order theory gives the paddle's motion (at the target height)
     motion = target_motion(run.case)
     x2, phase = getattr(motion, "second", 0.0), getattr(motion, "second_phase", 0.0)
     height = stroke_of(run.case) * piston_height_over_stroke(period, depth)
     theory = free_second_harmonic(height, period, depth, x2 * math.cos(phase), x2 * math.sin(phase))
     return {"x": result["x"].tolist(), "first": result["first"].tolist(), "second": second.tolist(),
-            "local_stokes": local_stokes.tolist(), "free_theory": abs(theory),
+            "local_stokes": local_stokes.tolist(), "free_theory": abs(theory), **scan,
             "free_phase_deg": math.degrees(np.angle(result["free"])),
             "free_theory_phase_deg": math.degrees(np.angle(theory)),
             "second_over_local_stokes": [float((second / local_stokes).min()), float((second / local_stokes).max())],
             "bound": abs(result["bound"]), "free": abs(result["free"]), "stokes_bound": result["stokes_bound"],
             "beat_length_m": beat, "second_spread": float((second.max() - second.min()) / result["stokes_bound"]),
             "second_mean_over_stokes": float(second.mean() / result["stokes_bound"])}
+
+
+def free_wavenumber_scan(x, second, k_bound: float, k_free: float) -> dict:
+    """The second harmonic's complex amplitudes fitted as a bound wave at k_bound plus a free one whose
+    wavenumber is scanned over 0.85-1.15 k_free (clear of the bound one, 0.75 k_free in 0.5 m of water
+    at T = 2 s): the best wavenumber, its free amplitude, and the fit's residual (2-norm over the
+    gauges, m) there and at k_free."""
+    def residual(k):
+        bound, free, _ = reflection.two_wave_least_squares(x, second[:, None], k_bound, k)
+        fitted = bound[0] * np.exp(-1j * k_bound * x) + free[0] * np.exp(-1j * k * x)
+        return float(np.linalg.norm(fitted - second)), abs(complex(free[0]))
+    scanned = [(residual(k), k) for k in np.linspace(0.85 * k_free, 1.15 * k_free, 121)]
+    (best_residual, best_free), best_k = min(scanned)
+    return {"free_k_best": float(best_k), "free_at_best_k": best_free, "residual_at_best_k": best_residual,
+            "residual_at_linear_k": residual(k_free)[0], "k_free_linear": k_free}
 
 
 def record_start(run) -> float:
