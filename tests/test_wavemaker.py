@@ -714,6 +714,8 @@ BAD_INPUT = [
     ("madsen-irregular", IRREGULAR + ["wavemaker.order=2", 'wavemaker.second_order_theory="madsen"'],
      "use second_order_theory = 'schaffer'"),
     ("second-order-still-paddle", ['wavemaker.kind="none"', "wavemaker.order=2"], "use wavemaker.order = 1"),
+    ("second-order-sea-absorbing", IRREGULAR + ["wavemaker.order=2", "wavemaker.absorption=true"],
+     "use wavemaker.order = 1 or absorption = false"),
     ("second-order-too-short", ["wavemaker.order=2", "wavemaker.period=0.05", "wavemaker.stroke=0"],
      "use a longer period"),
     ("focus-beyond-the-wall", FOCUSED[:2] + ["wavemaker.focus_x=40.0"], "focus the group inside the flume"),

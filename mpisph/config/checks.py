@@ -93,6 +93,10 @@ def check_waves(case) -> None:
     if wm.order == 2 and wm.second_order_theory == "madsen" and wm.kind != "piston":
         raise CaseError(f"wavemaker.second_order_theory = 'madsen' is for regular waves (wavemaker.kind = "
                         f"'piston'), not '{wm.kind}'; use second_order_theory = 'schaffer'")
+    if wm.order == 2 and wm.absorption and wm.kind != "piston":
+        # the absorber's target is the linear sea: it would read the bound waves as reflected ones
+        raise CaseError(f"wavemaker.absorption = true with wavemaker.order = 2 is for regular waves; the "
+                        f"'{wm.kind}' target holds no bound waves: use wavemaker.order = 1 or absorption = false")
     if wm.absorption and g.kind != "flume":
         raise CaseError("wavemaker.absorption = true needs the paddle of geometry.kind = 'flume'")
     if wm.kind in ("irregular", "focused"):
