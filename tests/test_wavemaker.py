@@ -33,7 +33,7 @@ from mpisph.wavemaker.linear import group_velocity, piston_height_over_stroke, w
 from mpisph.wavemaker.nearfield import evanescent_wavenumbers
 from mpisph.wavemaker.piston import Piston, Still, make_wavemaker
 from mpisph.wavemaker.pairs import Components, bound_wave, cancelling_motion
-from mpisph.wavemaker.second_order import (SecondOrderPiston, free_second_harmonic,
+from mpisph.wavemaker.second_order import (THEORIES, SecondOrderPiston, free_second_harmonic,
                                            madsen_second_harmonic, schaffer_second_harmonic,
                                            stokes_second_harmonic)
 from mpisph.wavemaker.series import HEADER, write_paddle_series
@@ -765,6 +765,7 @@ def test_defaults_keep_every_case_in_run_as_it_was():
     assert wm["kind"].default == "none" and wm["order"].default == 1 and wm["absorption"].default is False
     assert damping["x_start"].default == 0.0 and damping["x_end"].default == 0.0
     assert tuple(wm["spectrum"].choices) == SPECTRA
+    assert tuple(wm["second_order_theory"].choices) == THEORIES
     paddle = make_wavemaker(_case(path="run/depadova_test1.toml"))
     assert type(paddle) is Piston and paddle.stroke == pytest.approx(0.1174, abs=5e-4)
     sim = Simulation(_case(path="run/still_water.toml"), MPI.COMM_SELF, log=lambda m: None)

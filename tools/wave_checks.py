@@ -127,10 +127,7 @@ def second_order(run_dir: Path) -> dict:
     # Stokes' bound amplitude of each gauge's own first harmonic: the SPH wave damps along the flume
     local_stokes = np.array([harmonics.stokes_bound_amplitude(a, period, depth) for a in result["first"]])
     # the free part with its wavenumber left free: does linear theory's k(2 omega) describe the record?
-    gauges, x, _, win = harmonics.steady_flat_gauges(run, names, "second_order", result["window"])
-    complex_second = np.array([harmonics.harmonic_amplitudes(run.time, run.eta(g["name"]), period, win.start,
-                                                             win.end)[1] for g in gauges])
-    scan = free_wavenumber_scan(x, complex_second, result["k_bound"], result["k_free"])
+    scan = free_wavenumber_scan(result["x"], result["second_complex"], result["k_bound"], result["k_free"])
     # the free wave full second-order theory gives the paddle's motion (at the target height)
     motion = target_motion(run.case)
     x2, phase = getattr(motion, "second", 0.0), getattr(motion, "second_phase", 0.0)

@@ -85,5 +85,5 @@ def harmonic_analysis(run, names, window=None) -> dict:
     second = separate_second_harmonic(x, amplitudes[:, 1], run.period, depth, gravity)
     first = np.abs(amplitudes[:, 0])
     return {"gauges": list(names), "x": x, "depth": depth, "window": (win.start, win.end),
-            "first": first, "second": np.abs(amplitudes[:, 1]), **second,
+            "first": first, "second": np.abs(amplitudes[:, 1]), "second_complex": amplitudes[:, 1], **second,
             "stokes_bound": stokes_bound_amplitude(float(first.mean()), run.period, depth, gravity)}

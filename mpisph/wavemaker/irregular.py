@@ -9,8 +9,8 @@ so a seed gives the same phases either way). Each is made by the piston through 
 function (linear.py): X_j = a_j / (H/S)_j; with wavemaker.order = 2 the paddle adds the second-order
 motion of every sum and difference pair of components that cancels their free waves (pairs.py,
 Schaffer 1996), so the sea carries its bound long waves and bound superharmonics and no spurious
-free ones. Whole multiples of df make the motion repeat after 1/df: no
-mean displacement over that period, and its largest excursion is known exactly (motion.py).
+free ones. Whole multiples of df make the motion repeat after 1/df: no mean displacement over that
+period, and its largest excursion is known exactly (motion.py).
 A half-cosine ramp of wavemaker.ramp_periods peak periods starts it.
 """
 

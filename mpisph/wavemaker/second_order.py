@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import math
 
-
 from .linear import piston_height_over_stroke, wavenumber
 from .motion import half_cosine_ramp, largest_excursion
 from .nearfield import piston_near_field
