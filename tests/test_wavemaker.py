@@ -32,7 +32,9 @@ from mpisph.wavemaker.irregular import component_frequencies
 from mpisph.wavemaker.linear import group_velocity, piston_height_over_stroke, wavenumber
 from mpisph.wavemaker.nearfield import evanescent_wavenumbers
 from mpisph.wavemaker.piston import Piston, Still, make_wavemaker
-from mpisph.wavemaker.pairs import Components, bound_wave, cancelling_motion
+from mpisph.wavemaker.focused import earliest_focus_time
+from mpisph.wavemaker.motion import HarmonicMotion
+from mpisph.wavemaker.pairs import Components, bound_wave, cancelling_motion, long_waves
 from mpisph.wavemaker.second_order import (THEORIES, SecondOrderPiston, free_second_harmonic,
                                            madsen_second_harmonic, schaffer_second_harmonic,
                                            stokes_second_harmonic)
@@ -205,6 +207,36 @@ def test_bound_long_wave_is_longuet_higgins_and_stewarts():
     expected = G * a * a * (2 * n - 0.5) / (G * depth - cg * cg)
     assert abs(bound) == pytest.approx(expected, rel=0.01)
     assert abs(np.angle(bound)) == pytest.approx(math.pi, abs=1e-9)  # both components' crests at t = 0
+
+
+def test_long_waves_of_a_narrow_group_are_the_set_down_under_its_envelope():
+    """A narrow group (Gaussian amplitudes over f = 0.5 Hz +- 2%, 41 components): the sum of every
+    difference pair's bound wave tends to Longuet-Higgins & Stewart's set-down under the local
+    envelope E(t), eta_b = -g E^2 (2 c_g / c - 1/2) / (2 (g d - c_g^2)) with c_g at the carrier as the
+    band narrows, less its mean over the repeat period (the zero frequency, the self pairs' steady
+    set-down, is no difference pair's: a flume's mean level is set by its water's volume): within 0.1%
+    of the deepest trough (measured 0.012%: the narrow-band limit's error, which shrinks with the
+    band), and the series within 0.1% of it RMS (measured 0.011%). The free long waves of a first-order
+    motion are of the same order (the paddle's mass flux), and none of them is bound: they lead the
+    group at sqrt(g d) > c_g, so at 60 m the two troughs are apart."""
+    depth, carrier = 0.7, 0.5
+    f = carrier * (1 + np.linspace(-0.02, 0.02, 41))
+    amplitude = 0.01 * np.exp(-0.5 * ((f - carrier) / (0.007 * carrier)) ** 2)
+    repeat = 1.0 / (f[1] - f[0])
+    motion = HarmonicMotion(2 * math.pi * f, amplitude, np.zeros(f.size), 0.0, depth, G, repeat)
+    x = 3.0
+    t = np.linspace(0.0, repeat, 4000, endpoint=False)
+    bound, free = long_waves(motion, x, t, modes=0)
+    linear = np.exp(1j * (np.multiply.outer(t, motion.omega) + motion.phase - motion.wavenumber * x)) @ amplitude
+    k, cg = wavenumber(1 / carrier, depth), group_velocity(1 / carrier, depth)
+    n = cg * k / (2 * math.pi * carrier)
+    set_down = -G * np.abs(linear) ** 2 * (2 * n - 0.5) / (2 * (G * depth - cg * cg))
+    set_down -= set_down.mean()
+    assert bound.min() == pytest.approx(set_down.min(), rel=1e-3)
+    assert np.sqrt(np.mean((bound - set_down) ** 2)) < 1e-3 * np.sqrt(np.mean(set_down ** 2))
+    assert 0.1 < np.abs(free).max() / np.abs(bound).max() < 10
+    far_bound, far_free = long_waves(motion, 60.0, t, modes=0)
+    assert abs(t[np.argmin(far_bound)] - t[np.argmax(np.abs(far_free))]) > 5.0
 
 
 def test_difference_pair_motion_supplies_the_long_wave_flux():
@@ -444,9 +476,61 @@ def test_focused_group_crests_at_the_focus_point_and_time():
     assert np.abs(series - 0.08 * rho).max() < 2 * end_terms * 0.08
 
 
+def test_trough_focused_group_turns_the_linear_part_and_keeps_the_second_order_part():
+    """focus_phase = 180 degrees: every component's paddle motion changes sign (its phase moves by pi,
+    1e-12), so the linear elevation at the focus is the trough -A (1e-7, the FFT's round-off); the
+    second-order motion, a product of two first-order ones, is the crest-focused group's (1e-9 of its
+    largest term: the mode sums' round-off)."""
+    sets = (*FOCUSED, "wavemaker.f_min=0.3", "wavemaker.f_max=0.8", "wavemaker.components=40")
+    crest = make_wavemaker(_case(*sets, "wavemaker.order=2"))
+    trough = make_wavemaker(_case(*sets, "wavemaker.order=2", "wavemaker.focus_phase=180.0"))
+    assert trough.amplitude == pytest.approx(crest.amplitude, rel=1e-12)
+    turned = np.exp(1j * trough.phase) / np.exp(1j * crest.phase)
+    assert turned == pytest.approx(-np.ones(turned.size), abs=1e-12)
+    assert trough.second_omega == pytest.approx(crest.second_omega, rel=1e-12)
+    terms = np.abs(crest.second_amplitude).max()
+    assert np.abs(trough.second_amplitude * np.exp(1j * trough.second_phase)
+                  - crest.second_amplitude * np.exp(1j * crest.second_phase)).max() < 1e-9 * terms
+    f, _ = component_frequencies(0.3, 0.8, 40)
+    c, _ = _paddle_coefficients(make_wavemaker(_case(*sets, "wavemaker.focus_phase=180.0")), f)
+    assert _elevation_from_paddle(c, f, 12.0, 40.0, 0.70)[0] == pytest.approx(-0.08, rel=1e-7)
+
+
+def test_second_order_focused_group_starts_at_rest_and_holds_still_after_the_group():
+    """The difference pairs have no zero frequency: their motion Y stands at Y(0) at the start (here
+    7.6 mm) and creeps at Y'(0) away from the group, and ramped in, that step would send a
+    free long wave down the flume. A focused group's second order is Y(t) - Y(0) - Y'(0) t: at rest
+    while the ramp acts (within 1e-3 of its excursion: the group's tails, which the focus time's
+    check keeps within 5% of the stroke at first order, so 0.25% at second), moving while the group
+    passes the paddle, at rest again long after it, where it holds the set-down's volume. The stroke
+    bounds the sampled motion. An irregular sea keeps the periodic form (no drift over its repeat
+    period)."""
+    sets = (*FOCUSED, "wavemaker.f_min=0.3", "wavemaker.f_max=0.8", "wavemaker.components=40", "wavemaker.order=2")
+    motion = make_wavemaker(_case(*sets))
+    first_order = make_wavemaker(_case(*sets, "wavemaker.order=1"))
+    assert abs(float(motion.second_amplitude @ np.sin(motion.second_phase))) > 0.005  # the step taken off
+    t = np.linspace(0.0, 100.0, 2001)
+    second = np.array([motion.position(s) - first_order.position(s) for s in t])
+    excursion = np.abs(second).max()
+    assert np.abs(second[t <= motion.ramp_time]).max() < 1e-3 * excursion
+    assert np.abs(np.diff(second[(t > 80.0)])).max() < 1e-3 * excursion  # long after the group
+    assert abs(second[-1]) > 0.3 * excursion  # displaced by the set-down's volume
+    assert motion.stroke >= 2 * np.abs([motion.position(s) for s in np.linspace(0, motion.repeat_period, 20001)]).max()
+    irregular = make_wavemaker(_case(*IRREGULAR, "wavemaker.order=2", "wavemaker.components=40",
+                                     "wavemaker.f_min=0.3", "wavemaker.f_max=0.8"))
+    assert irregular.second_offset == 0.0 and irregular.second_drift == 0.0
+
+
 def test_focused_group_needs_a_late_enough_focus():
-    with pytest.raises(CaseError, match="raise focus_time to about"):
+    """A focus too early is refused with the earliest that passes: 0.1 s before it is refused too."""
+    with pytest.raises(CaseError, match="raise focus_time to "):
         make_wavemaker(_case(*FOCUSED[:3], "wavemaker.focus_time=6.0"))
+    case = _case(*FOCUSED[:3], "wavemaker.focus_time=40.0")
+    earliest = earliest_focus_time(make_wavemaker(case), 40.0)
+    assert 6.0 < earliest < 40.0
+    make_wavemaker(_case(*FOCUSED[:3], f"wavemaker.focus_time={earliest:.1f}"))
+    with pytest.raises(CaseError, match=f"raise focus_time to {earliest:.1f} s"):
+        make_wavemaker(_case(*FOCUSED[:3], f"wavemaker.focus_time={earliest - 0.1:.1f}"))
     with pytest.raises(CaseError, match="repeat period"):
         make_wavemaker(_case(*FOCUSED[:3], "wavemaker.focus_time=90.0", "wavemaker.components=100"))
 

@@ -13,6 +13,12 @@ particles.dx and particles.h for a resolution check, into its own --out). What e
   2 pi / (k(2 omega) - 2 k(omega)); under second-order generation it is the bound wave alone, flat
   along the flume at Stokes' amplitude. The measured free wave is set beside the one theory gives the
   paddle's motion (mpisph.wavemaker.second_order.free_second_harmonic).
+- long_waves_1, long_waves_1_trough, long_waves_2, long_waves_2_trough: a focused NewWave group
+  (A = 0.06 m, Tp = 2 s, 0.35-0.75 Hz) 5 m from the paddle in 0.51 m of water, crest- and
+  trough-focused, under first- and second-order generation. The half sum of each pair of runs is the
+  group's second-order part; below 0.55 Hz, its long waves, against the bound long waves of the
+  paddle's linear target alone (a second-order paddle's) and with the free ones a first-order paddle
+  makes (long_waves' docstring). Run a pair together: --only long_waves_2,long_waves_2_trough.
 - irregular: a JONSWAP sea (Hm0 0.08 m, Tp 2 s, gamma 3.3) in 0.7 m of water over the paddle's whole
   repeat period; Hm0 and Tp at the gauge 2 m from the paddle against the target, and its spectrum
   against the target within the chi-square interval of its degrees of freedom; at gauges 0.5 to 5 m
@@ -47,7 +53,8 @@ from mpisph.io import gauge_csv
 from mpisph.io.gauge_csv import ABSORBER
 from mpisph.parallel import launch
 from mpisph.wavemaker.absorption import absorption_delay, absorption_gain
-from mpisph.wavemaker.linear import piston_height_over_stroke, wavenumber
+from mpisph.wavemaker import pairs
+from mpisph.wavemaker.linear import group_velocity, piston_height_over_stroke, wavenumber
 from mpisph.wavemaker.piston import stroke_of, target_motion
 from mpisph.wavemaker.second_order import free_second_harmonic
 
@@ -70,6 +77,16 @@ CLOSED = ["geometry.length=2.4", "geometry.height=0.8", "geometry.water_depth=0.
           "wavemaker.height=0.045", "wavemaker.period=1.4", "wavemaker.ramp_periods=1.0", "gauges.sample_rate=50",
           "gauges.elevation_sections=[]", "gauges.elevation_x=[0.3, 2.25]", "gauges.velocity_sections=[]",
           "gauges.profile_spacing=0", "run.t_end=30.0", *QUIET]
+# a focused group whose difference frequencies (below 0.4 Hz) and sum frequencies (from 0.7 Hz) lie
+# apart, in 0.51 m of water (17 spacings: the fill's level is the case's), focused 5 m out
+LONG_WAVE_GAUGES = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
+LONG_WAVE_CUTOFF_HZ = 0.55
+FOCUSED_GROUP = ["wavemaker.kind=\"focused\"", "wavemaker.absorption=false", "geometry.water_depth=0.51",
+                 "wavemaker.tp=2.0", "wavemaker.f_min=0.35", "wavemaker.f_max=0.75", "wavemaker.components=64",
+                 "wavemaker.focus_x=5.0", "wavemaker.focus_time=16.0", "wavemaker.focus_amplitude=0.06",
+                 "wavemaker.ramp_periods=1.0", "particles.dx=0.03", "particles.h=0.05", "run.t_end=24.0",
+                 "gauges.profile_spacing=0", f"gauges.elevation_x={LONG_WAVE_GAUGES}", "gauges.velocity_x=[]",
+                 *QUIET]
 IRREGULAR_BANDS_HZ = [0.25, 0.4, 0.5, 0.6, 0.8, 1.0, 1.5]
 # the check's gauge first, then the others of the transfer along the flume, all before the damping zone
 IRREGULAR_GAUGES = [2.0, 0.5, 1.0, 3.0, 4.0, 5.0]
@@ -83,6 +100,12 @@ CHECKS = {
     "second_order_madsen": ("run/second_order_flume.toml", ["wavemaker.order=2", "wavemaker.absorption=false",
                                                              "wavemaker.second_order_theory=\"madsen\"",
                                                              *SECOND_ORDER]),
+    "long_waves_1": ("run/second_order_flume.toml", ["wavemaker.order=1", *FOCUSED_GROUP]),
+    "long_waves_1_trough": ("run/second_order_flume.toml", ["wavemaker.order=1", *FOCUSED_GROUP,
+                                                             "wavemaker.focus_phase=180.0"]),
+    "long_waves_2": ("run/second_order_flume.toml", ["wavemaker.order=2", *FOCUSED_GROUP]),
+    "long_waves_2_trough": ("run/second_order_flume.toml", ["wavemaker.order=2", *FOCUSED_GROUP,
+                                                             "wavemaker.focus_phase=180.0"]),
     "irregular": ("run/jonswap_flume.toml", [*SHORT_DEEP, f"gauges.elevation_x={IRREGULAR_GAUGES}",
                                              "run.t_end=168.0"]),
     "closed": ("run/depadova_test1_recommended.toml", [*CLOSED, "wavemaker.absorption=false"]),
@@ -156,6 +179,57 @@ def free_wavenumber_scan(x, second, k_bound: float, k_free: float) -> dict:
     (best_residual, best_free), best_k = min(scanned)
     return {"free_k_best": float(best_k), "free_at_best_k": best_free, "residual_at_best_k": best_residual,
             "residual_at_linear_k": residual(k_free)[0], "k_free_linear": k_free}
+
+
+def low_pass(series: np.ndarray, sample_rate: float, cutoff: float) -> np.ndarray:
+    """The series without its frequencies above cutoff (Hz): an FFT over twice its length, zero-padded,
+    so that the wrap-around lands in the padding."""
+    spectrum = np.fft.rfft(series, 2 * series.size)
+    spectrum[np.fft.rfftfreq(2 * series.size, 1.0 / sample_rate) > cutoff] = 0.0
+    return np.fft.irfft(spectrum, 2 * series.size)[:series.size]
+
+
+def long_waves(trough_dir: Path) -> dict:
+    """The focused group's long waves from its crest- and trough-focused runs: the half sum of the two
+    gauges' records is the second-order part (the linear part changes sign with the focus phase, the
+    second-order part does not), and below LONG_WAVE_CUTOFF_HZ its difference-frequency (long) waves,
+    against the two theories (mpisph.wavemaker.pairs.long_waves, filtered alike): the bound long waves
+    alone, which a second-order paddle makes, and those plus the free long waves of a first-order
+    paddle. Over a window of 11 s around the group at each gauge, the RMS difference from each theory
+    over the bound waves' RMS, and the deepest set-down; the half difference's highest crest against
+    linear theory's."""
+    crest = analysis.load_run(trough_dir.parent / trough_dir.name.removesuffix("_trough"))
+    trough = analysis.load_run(trough_dir)
+    motion = target_motion(crest.case)
+    wm, rate = crest.case.wavemaker, crest.case.gauges.sample_rate
+    t = crest.time
+    still = t < 1.0  # the paddle is within 5% of its stroke during the ramp: the gauge's rest level
+    rows = []
+    for gauge in crest.elevation:
+        x = float(gauge["x_m"])
+        even = 0.5 * (crest.eta(gauge["name"]) + trough.eta(gauge["name"]))
+        odd = 0.5 * (crest.eta(gauge["name"]) - trough.eta(gauge["name"]))
+        measured = low_pass(even - even[still].mean(), rate, LONG_WAVE_CUTOFF_HZ)
+        bound, free = (low_pass(series, rate, LONG_WAVE_CUTOFF_HZ) for series in pairs.long_waves(motion, x, t))
+        centre = wm.focus_time + (x - wm.focus_x) / group_velocity(wm.tp, crest.case.geometry.water_depth)
+        window = (t >= centre - 6.0) & (t <= centre + 5.0)
+        if t[-1] < centre + 5.0:
+            sys.exit(f"mpisph: error: the long-wave check's record ends at {t[-1]:g} s, before the group has "
+                     f"passed {x:g} m; raise run.t_end")
+        rms_bound = float(np.sqrt(np.mean(bound[window] ** 2)))
+        def misfit(theory):
+            return float(np.sqrt(np.mean((measured - theory)[window] ** 2)) / rms_bound)
+        rows.append({"x_m": x, "window_s": [float(centre - 6.0), float(centre + 5.0)],
+                     "misfit_to_bound": misfit(bound), "misfit_to_bound_and_free": misfit(bound + free),
+                     "set_down_m": float(measured[window].min()), "bound_set_down_m": float(bound[window].min()),
+                     "bound_and_free_set_down_m": float((bound + free)[window].min()),
+                     "linear_crest_m": float(odd[window].max()),
+                     "linear_crest_theory_m": float(motion.far_field_elevation(t[window], x).max()),
+                     "series": {"t": t[window][::5].tolist(), "measured": measured[window][::5].tolist(),
+                                "bound": bound[window][::5].tolist(), "free": free[window][::5].tolist()}})
+    mean = {key: float(np.mean([row[key] for row in rows])) for key in ("misfit_to_bound", "misfit_to_bound_and_free")}
+    return {"paddle_order": crest.case.wavemaker.order, **{f"mean_{key}": value for key, value in mean.items()},
+            "gauges": rows}
 
 
 def record_start(run) -> float:
@@ -339,6 +413,8 @@ def absorber_budget(closed_run, open_run, window, leaving, arriving) -> dict:
 
 
 ANALYSES = {"second_order_1": second_order, "second_order_2": second_order, "second_order_madsen": second_order,
+            "long_waves_1": lambda run_dir: {}, "long_waves_1_trough": long_waves,
+            "long_waves_2": lambda run_dir: {}, "long_waves_2_trough": long_waves,
             "irregular": irregular,
             "closed": closed, "closed_absorbing": closed, "damping_zone": damping_zone,
             "paddle_open": lambda run_dir: {}, "paddle_closed": paddle_closed}
@@ -369,6 +445,8 @@ def main(argv=None) -> None:
     previous.write_text(json.dumps(merged, indent=1, default=float))
     if "second_order_1" in merged and "second_order_2" in merged:
         second_order_figure(merged, out / "second_order.png")
+    if "long_waves_1_trough" in merged and "long_waves_2_trough" in merged:
+        long_wave_figure(merged, out / "long_waves.png")
 
 
 def second_order_figure(results: dict, path: Path) -> None:
@@ -392,6 +470,37 @@ def second_order_figure(results: dict, path: Path) -> None:
     ax.set_xlabel("x from the paddle (m)")
     ax.set_ylabel("amplitude (m)")
     ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    print(f"wrote {path}")
+
+
+def long_wave_figure(results: dict, path: Path, at=(2.0, 5.0, 7.0)) -> None:
+    """The focused group's long waves at three gauges under first- and second-order generation: the
+    half sum of the crest- and trough-focused runs below the cutoff, against the bound long waves and
+    the bound plus the first-order paddle's free ones."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(at), figsize=(10, 5), sharey=True)
+    for row, (name, label) in enumerate((("long_waves_1_trough", "first-order paddle"),
+                                         ("long_waves_2_trough", "second-order paddle"))):
+        for column, x in enumerate(at):
+            ax = axes[row, column]
+            series = next(g for g in results[name]["gauges"] if abs(g["x_m"] - x) < 1e-9)["series"]
+            t = np.array(series["t"])
+            ax.plot(t, 1e3 * np.array(series["measured"]), "k-", lw=1.4, label="SPH, half sum below 0.55 Hz")
+            ax.plot(t, 1e3 * np.array(series["bound"]), "C1--", lw=1.2, label="bound long waves (theory)")
+            if name == "long_waves_1_trough":
+                ax.plot(t, 1e3 * (np.array(series["bound"]) + np.array(series["free"])), "C0:", lw=1.4,
+                        label="bound + the paddle's free long waves (theory)")
+            ax.set_title(f"{label}, x = {x:g} m", fontsize=9)
+            ax.set_xlabel("t (s)")
+            if column == 0:
+                ax.set_ylabel("long-wave elevation (mm)")
+            ax.legend(fontsize=6, loc="lower left")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     print(f"wrote {path}")

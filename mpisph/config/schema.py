@@ -199,6 +199,9 @@ SCHEMA: dict[str, dict[str, Key]] = {
                          low_open=True, high=1e6),
         "focus_amplitude": _k(float, 0.1, "m", "Focused group: its linear crest elevation A at the focus "
                               "(NewWave).", low=0.0, low_open=True, high=10.0),
+        "focus_phase": _k(float, 0.0, "degrees", "Focused group: the phase every component has at the focus; 0 "
+                          "focuses a crest, 180 a trough (the half sum of the two runs is the group's "
+                          "second-order part).", low=-360.0, high=360.0),
         "absorption": _k(bool, False, "", "Active absorption at the paddle (Schaffer & Klopman 2000, as "
                          "DualSPHysics' AWAS): the paddle also moves to cancel the waves coming back to it."),
         "absorption_tuning": _k(str, "shallow_water", "", "Absorption: shallow_water takes the gain sqrt(g/d) "

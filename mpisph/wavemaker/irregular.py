@@ -81,14 +81,15 @@ def require_gravity(case) -> None:
                         f"gravity)")
 
 
-def piston_components(case, f, wave_amplitude, phase) -> HarmonicMotion:
-    """The piston motion of components at f (Hz); CaseError if piston theory cannot make them."""
+def piston_components(case, f, wave_amplitude, phase, at_rest: bool = False) -> HarmonicMotion:
+    """The piston motion of components at f (Hz), its second order at rest at the start if at_rest
+    (HarmonicMotion); CaseError if piston theory cannot make them."""
     wm, g = case.wavemaker, case.geometry
     df = f[1] - f[0]
     try:
         return HarmonicMotion(2.0 * np.pi * f, wave_amplitude, phase, wm.ramp_periods * wm.tp, g.water_depth,
                               case.physics.gravity, repeat_period=1.0 / df,
-                              second_order_modes=SEA_MODES if wm.order == 2 else 0)
+                              second_order_modes=SEA_MODES if wm.order == 2 else 0, second_order_at_rest=at_rest)
     except (OverflowError, ZeroDivisionError):  # cosh(2kd) overflows for very short waves
         raise CaseError(f"wavemaker.f_max = {f[-1]:g} Hz is too high for piston theory in {g.water_depth:g} m "
                         f"of water; lower wavemaker.f_max (or use wavemaker.order = 1)") from None

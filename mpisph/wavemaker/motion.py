@@ -70,10 +70,20 @@ class HarmonicMotion:
     (Omega_l, Y_l, psi_l) of mpisph.wavemaker.pairs with that many evanescent modes: the sum and
     difference frequencies' paddle motion that cancels their free waves, ramped with r^2 as it is
     quadratic in the heights. The stroke is then twice the first order's largest excursion plus the
-    second order's, a bound that holds through the ramp too."""
+    second order's, a bound that holds through the ramp too.
+
+    second_order_at_rest (a focused group): the second-order motion less its value and its velocity at
+    t = 0, Y(t) - Y(0) - Y'(0) t. The sum over the difference pairs has no zero frequency, so away
+    from the group its long-wave part creeps at the constant velocity Y'(0) that supplies minus the
+    group's mean flux over the repeat period, and at t = 0 it stands at Y(0), some centimetres out:
+    ramped in, that step would send a free long wave down the flume. Taking both off adds the zero
+    frequency's flux (a paddle at rest before the group comes, displaced by the set-down's volume
+    after it has gone) and starts the paddle where it is; the group is absent at t = 0 (the focus
+    time's check), so that is the whole correction. Its excursion is then sampled over one repeat
+    period: the motion no longer repeats."""
 
     def __init__(self, omega, wave_amplitude, phase, ramp_time: float, depth: float, gravity: float,
-                 repeat_period: float, second_order_modes: int = 0):
+                 repeat_period: float, second_order_modes: int = 0, second_order_at_rest: bool = False):
         self.omega = np.ascontiguousarray(omega, dtype=np.float64)
         self.wave_amplitude = np.ascontiguousarray(wave_amplitude, dtype=np.float64)
         self.phase = np.ascontiguousarray(phase, dtype=np.float64)
@@ -86,26 +96,54 @@ class HarmonicMotion:
         self.amplitude = self.wave_amplitude / self.transfer
         self.stroke = 2.0 * largest_excursion(self.amplitude, self.omega, self.phase, repeat_period)
         self.second_omega = self.second_amplitude = self.second_phase = np.zeros(0)
+        # the second order's offset and drift velocity, Y(0) and Y'(0), taken off when at rest
+        self.second_offset = self.second_drift = 0.0
         if second_order_modes > 0:
             self.second_omega, self.second_amplitude, self.second_phase = second_order_components(
                 self.omega, self.amplitude, self.phase, depth, gravity, repeat_period, second_order_modes)
-            self.stroke += 2.0 * largest_excursion(self.second_amplitude, self.second_omega, self.second_phase,
-                                                   repeat_period)
+            if second_order_at_rest:
+                self.second_offset = float(self.second_amplitude @ np.sin(self.second_phase))
+                self.second_drift = float((self.second_amplitude * self.second_omega) @ np.cos(self.second_phase))
+                self.stroke += 2.0 * self._second_excursion_at_rest()
+            else:
+                self.stroke += 2.0 * largest_excursion(self.second_amplitude, self.second_omega,
+                                                       self.second_phase, repeat_period)
         self._near_field = {}
+
+    def _second_position(self, t: float) -> float:
+        return (float(self.second_amplitude @ np.sin(self.second_omega * t + self.second_phase))
+                - self.second_offset - self.second_drift * t)
+
+    def _second_velocity(self, t: float) -> float:
+        return (float((self.second_amplitude * self.second_omega) @ np.cos(self.second_omega * t + self.second_phase))
+                - self.second_drift)
+
+    def _second_excursion_at_rest(self) -> float:
+        """max |Y(t) - Y(0) - Y'(0) t| over one repeat period, sampled at SAMPLES_PER_PERIOD points per
+        period of the fastest component, plus the most a maximum between samples can exceed them."""
+        fastest = float(self.second_omega.max())
+        dt = 2.0 * np.pi / fastest / SAMPLES_PER_PERIOD
+        largest = 0.0
+        for start in np.arange(0.0, self.repeat_period, 4096 * dt):
+            t = start + dt * np.arange(4096)
+            y = (np.sin(np.multiply.outer(t, self.second_omega) + self.second_phase) @ self.second_amplitude
+                 - self.second_offset - self.second_drift * t)
+            largest = max(largest, float(np.abs(y).max()))
+        return largest + float(np.sum(self.second_amplitude * self.second_omega ** 2)) * dt * dt / 8.0
 
     def position(self, t: float) -> float:
         ramp, _ = half_cosine_ramp(t, self.ramp_time)
-        second = float(self.second_amplitude @ np.sin(self.second_omega * t + self.second_phase))
+        second = self._second_position(t) if self.second_amplitude.size else 0.0
         return ramp * float(self.amplitude @ np.sin(self.omega * t + self.phase)) + ramp * ramp * second
 
     def velocity(self, t: float) -> float:
         ramp, dramp = half_cosine_ramp(t, self.ramp_time)
         angle = self.omega * t + self.phase
-        second = self.second_omega * t + self.second_phase
-        return (dramp * float(self.amplitude @ np.sin(angle))
-                + ramp * float((self.amplitude * self.omega) @ np.cos(angle))
-                + 2.0 * ramp * dramp * float(self.second_amplitude @ np.sin(second))
-                + ramp * ramp * float((self.second_amplitude * self.second_omega) @ np.cos(second)))
+        first = dramp * float(self.amplitude @ np.sin(angle)) + ramp * float((self.amplitude * self.omega) @ np.cos(angle))
+        if not self.second_amplitude.size:
+            return first
+        return (first + 2.0 * ramp * dramp * self._second_position(t)
+                + ramp * ramp * self._second_velocity(t))
 
     def elevation(self, t: float, x: float) -> float:
         """The linear elevation at distance x > 0 in front of the paddle: progressive waves and

@@ -209,3 +209,32 @@ def second_order_components(omega, amplitude, phase, depth: float, gravity: floa
     xi2 = gathered[present]
     # Re(xi2 e^(i omega t)) = |xi2| sin(omega t + arg xi2 + pi / 2)
     return present * base, np.abs(xi2), np.angle(xi2) + 0.5 * math.pi
+
+
+def long_waves(motion, x: float, t, modes: int = SEA_MODES) -> tuple[np.ndarray, np.ndarray]:
+    """(bound, free): the difference-frequency (long) waves of a first- or second-order piston motion
+    (motion.HarmonicMotion) at x (m) over the times t (s), their progressive parts without the ramp.
+    bound sums every pair's wave locked to the group, Re(B e^(i((omega_n - omega_m) t - (k_n - k_m) x)));
+    free sums the free long waves Re(F e^(i((omega_n - omega_m) t - K x))) that the motion's first-order
+    part makes, K the free wavenumber of the difference frequency: Longuet-Higgins & Stewart's set-down
+    and the spurious long waves that run ahead of the group. A motion with its second order
+    (second_order_components) cancels every pair's free wave, so what it makes is bound alone."""
+    t = np.asarray(t, dtype=np.float64)
+    omega = motion.omega
+    components = Components(omega, -1j * motion.amplitude * np.exp(1j * motion.phase), motion.depth,
+                            motion.gravity, modes)
+    n, m = np.triu_indices(omega.size, 1)
+    faster, slower = np.where(omega[n] > omega[m], n, m), np.where(omega[n] > omega[m], m, n)
+    bound = np.zeros(t.size)
+    free = np.zeros(t.size)
+    for start in range(0, faster.size, PAIRS_PER_CHUNK):
+        fast, slow = faster[start:start + PAIRS_PER_CHUNK], slower[start:start + PAIRS_PER_CHUNK]
+        a, b = components.take(fast), components.conjugate().take(slow)
+        same = np.zeros(fast.size, dtype=bool)
+        difference = omega[fast] - omega[slow]
+        turning = np.exp(1j * np.multiply.outer(t, difference))
+        locked_k = motion.wavenumber[fast] - motion.wavenumber[slow]
+        bound += np.real(turning @ (bound_wave(a, b, same) * np.exp(-1j * locked_k * x)))
+        free_k = np.array([wavenumber(2.0 * math.pi / w, motion.depth, motion.gravity) for w in difference])
+        free += np.real(turning @ (free_wave(a, b, same) * np.exp(-1j * free_k * x)))
+    return bound, free
