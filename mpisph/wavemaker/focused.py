@@ -42,14 +42,14 @@ def newwave_components(f, amplitude: float, focus_x: float, focus_time: float, t
     return a, k * focus_x - 2.0 * np.pi * f * focus_time + np.radians(focus_phase)
 
 
-def check_focus_time(case, motion: HarmonicMotion, f) -> None:
+def check_focus_time(case, motion: HarmonicMotion) -> None:
     """CaseError if the group is still at the paddle while the ramp acts (its focus is too early)."""
     wm = case.wavemaker
     if motion.ramp_time <= 0:
         return
     t = np.linspace(0.0, motion.ramp_time, 2001)
     early = float(np.abs(np.sin(np.multiply.outer(t, motion.omega) + motion.phase) @ motion.amplitude).max())
-    if early > LARGEST_MOTION_IN_RAMP * 0.5 * motion.stroke:
+    if early > LARGEST_MOTION_IN_RAMP * 0.5 * motion.first_order_stroke:
         raise CaseError(f"wavemaker.focus_time = {wm.focus_time:g} s is too early: the group is already at the "
                         f"paddle during the ramp; raise focus_time to {earliest_focus_time(motion, wm.focus_time):.1f}"
                         f" s or more")
@@ -63,7 +63,7 @@ def earliest_focus_time(motion: HarmonicMotion, focus_time: float) -> float:
     shifts = np.arange(-round(focus_time / step), round(0.5 * motion.repeat_period / step)) * step
     t = np.arange(-shifts[-1], motion.ramp_time - shifts[0] + step, 0.25 * step)
     unramped = np.abs(np.sin(np.multiply.outer(t, motion.omega) + motion.phase) @ motion.amplitude)
-    limit = LARGEST_MOTION_IN_RAMP * 0.5 * motion.stroke
+    limit = LARGEST_MOTION_IN_RAMP * 0.5 * motion.first_order_stroke
     for shift in shifts:
         if unramped[(t >= -shift) & (t <= motion.ramp_time - shift)].max() <= limit:
             return focus_time + shift
@@ -84,5 +84,5 @@ def focused_motion(case) -> HarmonicMotion:
     amplitude, phase = newwave_components(f, wm.focus_amplitude, wm.focus_x, wm.focus_time, wm.tp, wm.gamma,
                                           wm.spectrum, g.water_depth, case.physics.gravity, wm.focus_phase)
     motion = piston_components(case, f, amplitude, phase, at_rest=True)
-    check_focus_time(case, motion, f)
+    check_focus_time(case, motion)
     return motion

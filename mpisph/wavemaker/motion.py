@@ -94,7 +94,8 @@ class HarmonicMotion:
         self.wavenumber = np.array([wavenumber(T, depth, gravity) for T in periods])
         self.transfer = np.array([piston_height_over_stroke(T, depth, gravity) for T in periods])
         self.amplitude = self.wave_amplitude / self.transfer
-        self.stroke = 2.0 * largest_excursion(self.amplitude, self.omega, self.phase, repeat_period)
+        self.first_order_stroke = 2.0 * largest_excursion(self.amplitude, self.omega, self.phase, repeat_period)
+        self.stroke = self.first_order_stroke
         self.second_omega = self.second_amplitude = self.second_phase = np.zeros(0)
         # the second order's offset and drift velocity, Y(0) and Y'(0), taken off when at rest
         self.second_offset = self.second_drift = 0.0
