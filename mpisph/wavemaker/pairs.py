@@ -185,6 +185,13 @@ def bound_wave(a: Components, b: Components, same) -> np.ndarray:
     return -(1j * omega * potential * np.cosh(pair_k * depth) + 0.5 * gradient + tilt) / gravity
 
 
+def difference_pairs(omega) -> tuple[np.ndarray, np.ndarray]:
+    """(faster, slower): the indices of every difference pair n < m of the components, the faster
+    one first, in the order of np.triu_indices."""
+    n, m = np.triu_indices(omega.size, 1)
+    return np.where(omega[n] > omega[m], n, m), np.where(omega[n] > omega[m], m, n)
+
+
 def second_order_components(omega, amplitude, phase, depth: float, gravity: float, repeat_period: float,
                             modes: int):
     """(omega2, amplitude2, phase2): the paddle's second-order motion sum_j A_j sin(omega_j t + phi_j)
@@ -197,7 +204,7 @@ def second_order_components(omega, amplitude, phase, depth: float, gravity: floa
                             gravity, modes)
     n, m = np.triu_indices(omega.size)
     sums = cancelling_motion(components.take(n), components.take(m), n == m)
-    faster, slower = np.where(omega[n] > omega[m], n, m)[n != m], np.where(omega[n] > omega[m], m, n)[n != m]
+    faster, slower = difference_pairs(omega)
     differences = cancelling_motion(components.take(faster), components.conjugate().take(slower),
                                     np.zeros(faster.size, dtype=bool))
     pair_omega = np.concatenate([omega[n] + omega[m], omega[faster] - omega[slower]])
@@ -223,8 +230,7 @@ def long_waves(motion, x: float, t, modes: int = SEA_MODES) -> tuple[np.ndarray,
     omega = motion.omega
     components = Components(omega, -1j * motion.amplitude * np.exp(1j * motion.phase), motion.depth,
                             motion.gravity, modes)
-    n, m = np.triu_indices(omega.size, 1)
-    faster, slower = np.where(omega[n] > omega[m], n, m), np.where(omega[n] > omega[m], m, n)
+    faster, slower = difference_pairs(omega)
     bound = np.zeros(t.size)
     free = np.zeros(t.size)
     for start in range(0, faster.size, PAIRS_PER_CHUNK):
