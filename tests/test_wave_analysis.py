@@ -8,6 +8,7 @@ digits by test_analysis.write_run.
 
 import csv
 import math
+from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
@@ -340,6 +341,60 @@ def test_free_and_bound_second_harmonics_are_separated():
     assert abs(result["free"] - free * np.exp(1.9j)) < 1e-3 * free
     with pytest.raises(CaseError, match="beat length"):
         analysis.separate_second_harmonic(np.array([2.0, 2.05]), amplitudes[:2, 1], period, DEPTH)
+
+
+def test_harmonic_noise_gives_the_second_harmonics_error():
+    """A regular wave (0.05 m, its bound harmonic 6 mm) under white noise of 3 mm RMS at 50 Hz (one-sided
+    density S = 2 sigma^2 / 50 Hz), over a window of four periods of 2 s: in 400 records the second
+    harmonic's complex amplitude misses its true value by sqrt(2 S / W) RMS, and the noise's RMS and
+    the estimated error of each record average to sigma and to that. |da|^2 is a chi-square of two
+    degrees of freedom, so the mean of 400 has a relative scatter of 1/20 and its root 1/40: 10% is
+    four of those. The noise bins within 0.3 Hz of 1 Hz are 4 a record (1600 in all), and 4% of a
+    sigma lies in the eleven harmonics the fit takes out: 10% again."""
+    period, sigma, window = 2.0, 0.003, (10.0, 18.0)
+    t = sample_times(20.0)
+    eta = second_harmonic_wave(0.05, 0.006, 0.0, period)(3.0, t)
+    truth = analysis.harmonic_amplitudes(t, eta, period, *window)[1]
+    expected = math.sqrt(2.0 * (2.0 * sigma**2 / RATE) / (window[1] - window[0]))
+    rng = np.random.default_rng(7)
+    misses, rms, errors = [], [], []
+    for _ in range(400):
+        noisy = eta + rng.normal(0.0, sigma, t.size)
+        misses.append(abs(analysis.harmonic_amplitudes(t, noisy, period, *window)[1] - truth))
+        noise_rms, error = analysis.harmonic_noise(t, noisy, period, *window)
+        rms.append(noise_rms)
+        errors.append(error)
+    assert math.sqrt(np.mean(np.square(misses))) == pytest.approx(expected, rel=0.1)
+    assert math.sqrt(np.mean(np.square(errors))) == pytest.approx(expected, rel=0.1)
+    assert np.mean(rms) == pytest.approx(sigma, rel=0.1)
+
+
+def test_the_divergence_of_two_runs(tmp_path):
+    """tools/divergence.py on two runs of the same flat flume whose records differ from t = 10 s by a
+    free second harmonic of 2 mm: RMS difference 0 before (the same six digits) and 2 mm / sqrt(2)
+    after (to the six digits' 1e-6 m and the 4 s intervals' whole cycles at 1 Hz: 1e-3 relative over
+    the interpolation to 50 Hz), the first harmonic unchanged and the second by the 2 mm."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("divergence", Path(__file__).resolve().parent.parent
+                                                  / "tools" / "divergence.py")
+    divergence = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(divergence)
+    sections = (95.0, 93.0, 91.0)
+    case = make_case(length=12.0, bottom=FLAT, sections=sections, t_end=30.0)
+    wave = second_harmonic_wave(0.05, 0.006, 0.0)
+    k2 = wavenumber(1.0, DEPTH)
+
+    def disturbed(x, t):
+        return wave(x, t) + np.where(t >= 10.0, 0.002 * np.cos(2 * math.pi * t - k2 * x), 0.0)
+
+    run_a = analysis.load_run(write_run(tmp_path / "a", case, wave))
+    run_b = analysis.load_run(write_run(tmp_path / "b", case, disturbed))
+    result = divergence.compare(run_a, run_b, 4.0, (14.0, 22.0))
+    rms = {row["start"]: row["rms_m"] for row in result["intervals"]}
+    assert rms[0.0] == 0.0 and rms[4.0] == 0.0
+    assert rms[12.0] == pytest.approx(0.002 / math.sqrt(2.0), rel=1e-3)
+    assert max(result["first_difference_m"]) < 1e-5
+    assert np.allclose(result["second_difference_m"], 0.002, rtol=1e-3)
 
 
 def test_harmonic_analysis_of_a_run(tmp_path):

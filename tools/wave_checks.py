@@ -12,7 +12,10 @@ particles.dx and particles.h for a resolution check, into its own --out). What e
   first-order generation, a free wave at k(2 omega), so its amplitude beats over
   2 pi / (k(2 omega) - 2 k(omega)); under second-order generation it is the bound wave alone, flat
   along the flume at Stokes' amplitude. The measured free wave is set beside the one theory gives the
-  paddle's motion (mpisph.wavemaker.second_order.free_second_harmonic).
+  paddle's motion (mpisph.wavemaker.second_order.free_second_harmonic). Beside it, how far each
+  gauge's second harmonic can be trusted: the records' noise (what lies at no harmonic of the wave),
+  the error it gives the harmonic (mpisph.analysis.harmonic_noise), the harmonic's change within the
+  window, the same analysis over earlier windows of four periods, and where the noise travels.
 - long_waves_1, long_waves_1_trough, long_waves_2, long_waves_2_trough: a focused NewWave group
   (A = 0.06 m, Tp = 2 s, 0.35-0.75 Hz) 5 m from the paddle in 0.51 m of water, crest- and
   trough-focused, under first- and second-order generation. The half sum of each pair of runs is the
@@ -60,6 +63,10 @@ from mpisph.wavemaker.second_order import free_second_harmonic
 
 ROOT = Path(__file__).resolve().parent.parent
 QUIET = ["run.snapshot_interval=0", "run.checkpoint_interval=0", "run.progress_interval=60"]
+# the band of the records' noise near the second harmonic whose travel the second-order checks follow
+NOISE_BAND_HZ = (0.7, 1.6)
+# the second-order flume's wave has passed its farthest gauge (12 m at 1.7 m/s after a 4 s ramp) by then
+SETTLED_PERIODS = 5
 FLAT_PART_GAUGES = [round(2.0 + 0.5 * k, 2) for k in range(21)]  # 2 to 12 m, before the damping zone
 SECOND_ORDER = ["particles.dx=0.03", "particles.h=0.05", "run.t_end=26.0", "gauges.profile_spacing=0",
                 f"gauges.elevation_x={FLAT_PART_GAUGES}", "gauges.velocity_x=[]", *QUIET]
@@ -141,7 +148,8 @@ def second_order(run_dir: Path) -> dict:
     """First and second harmonic along the flat part over the last four periods, their bound and free
     parts, Stokes' bound amplitude and the beat length."""
     run = analysis.load_run(run_dir)
-    names = [g["name"] for g in run.elevation]
+    # gauges nearer the paddle (a run may add them) stand in its near field, where the evanescent modes are
+    names = [g["name"] for g in run.elevation if g["x_m"] >= FLAT_PART_GAUGES[0]]
     end = run.record[1]
     result = harmonics.harmonic_analysis(run, names, window=(end - 4 * run.period, end))
     depth, period = result["depth"], run.period
@@ -151,6 +159,7 @@ def second_order(run_dir: Path) -> dict:
     local_stokes = np.array([harmonics.stokes_bound_amplitude(a, period, depth) for a in result["first"]])
     # the free part with its wavenumber left free: does linear theory's k(2 omega) describe the record?
     scan = free_wavenumber_scan(result["x"], result["second_complex"], result["k_bound"], result["k_free"])
+    steadiness = second_harmonic_steadiness(run, names, end - 4 * run.period, end)
     # the free wave full second-order theory gives the paddle's motion (at the target height)
     motion = target_motion(run.case)
     x2, phase = getattr(motion, "second", 0.0), getattr(motion, "second_phase", 0.0)
@@ -163,7 +172,93 @@ def second_order(run_dir: Path) -> dict:
             "second_over_local_stokes": [float((second / local_stokes).min()), float((second / local_stokes).max())],
             "bound": abs(result["bound"]), "free": abs(result["free"]), "stokes_bound": result["stokes_bound"],
             "beat_length_m": beat, "second_spread": float((second.max() - second.min()) / result["stokes_bound"]),
-            "second_mean_over_stokes": float(second.mean() / result["stokes_bound"])}
+            "second_mean_over_stokes": float(second.mean() / result["stokes_bound"]),
+            **steadiness, "second_change_over_stokes": float(np.max(steadiness["second_change"])
+                                                           / result["stokes_bound"]),
+            "windows": second_order_windows(run, names),
+            "noise_travel": noise_travel(run, names, end - 4 * run.period, end),
+            # the noise nearer the paddle, where a run adds gauges there: where it comes from
+            "near_paddle_noise_rms": {f"{g['x_m']:g}": harmonics.harmonic_noise(
+                run.time, run.eta(g["name"]), run.period, end - 4 * run.period, end)[0]
+                for g in run.elevation if g["x_m"] < FLAT_PART_GAUGES[0]}}
+
+
+def noise_travel(run, names, start: float, end: float) -> dict:
+    """Where the records' noise goes: at each pair of neighbouring gauges, what they hold at no
+    harmonic of the wave, band-passed to NOISE_BAND_HZ, correlated over [start, end] at lags up to
+    one period of the band's lowest frequency; the lag of the largest correlation gives the speed
+    (positive: travelling away from the paddle). The medians over the pairs, and each pair's."""
+    omega = 2.0 * math.pi / run.period
+    t = np.arange(start, end, 1.0 / run.case.gauges.sample_rate)
+    basis = np.array([np.ones_like(t)] + [f(n * omega * t) for n in range(1, 6) for f in (np.cos, np.sin)]).T
+    f = np.fft.rfftfreq(t.size, t[1] - t[0])
+
+    def band_noise(name):
+        eta = np.interp(t, run.time, run.eta(name))
+        coefficients, *_ = np.linalg.lstsq(basis, eta, rcond=None)
+        spectrum = np.fft.rfft(eta - basis @ coefficients)
+        spectrum[(f < NOISE_BAND_HZ[0]) | (f > NOISE_BAND_HZ[1])] = 0.0
+        return np.fft.irfft(spectrum, t.size)
+
+    noise = {name: band_noise(name) for name in names}
+    x = {g["name"]: float(g["x_m"]) for g in run.elevation}
+    most = int(round(run.case.gauges.sample_rate / NOISE_BAND_HZ[0]))
+    pairs = []
+    for near, far in zip(names[:-1], names[1:]):
+        a, b = noise[near][most:-most], noise[far]
+        correlations = [float(np.corrcoef(a, b[most + lag:b.size - most + lag])[0, 1]) for lag in range(-most, most + 1)]
+        best = int(np.argmax(correlations))
+        lag = (best - most) / run.case.gauges.sample_rate
+        pairs.append({"x": [x[near], x[far]], "correlation": correlations[best],
+                      "speed_m_per_s": (x[far] - x[near]) / lag if lag else None})  # None: no lag, standing
+    speeds = [p["speed_m_per_s"] for p in pairs if p["speed_m_per_s"] is not None]
+    return {"band_hz": list(NOISE_BAND_HZ), "median_correlation": float(np.median([p["correlation"] for p in pairs])),
+            "median_speed_m_per_s": float(np.median(speeds)) if speeds else None, "pairs": pairs}
+
+
+def second_order_windows(run, names) -> list[dict]:
+    """The second harmonic over successive windows of four periods back from the record's end (those
+    that start after SETTLED_PERIODS): how its flatness, its free part and the records' noise change
+    as the run goes on. Each row: the window, the second harmonic over Stokes' amplitude of the mean
+    first harmonic (least, largest), the bound and free parts, the RMS over the gauges of the noise's
+    error (harmonics.harmonic_noise) and of the distance of each gauge's a2 from the bound + free fit."""
+    rows = []
+    end = run.record[1]
+    while end - 4 * run.period >= SETTLED_PERIODS * run.period - 1e-9:
+        start = end - 4 * run.period
+        result = harmonics.harmonic_analysis(run, names, window=(start, end))
+        x, stokes = result["x"], result["stokes_bound"]
+        fitted = (result["bound"] * np.exp(-1j * result["k_bound"] * x)
+                  + result["free"] * np.exp(-1j * result["k_free"] * x))
+        errors = [harmonics.harmonic_noise(run.time, run.eta(name), run.period, start, end)[1] for name in names]
+        rows.append({"window": [start, end], "second_over_stokes": [float(result["second"].min() / stokes),
+                                                                   float(result["second"].max() / stokes)],
+                     "bound": abs(result["bound"]), "free": abs(result["free"]), "stokes_bound": stokes,
+                     "noise_error_rms": float(np.sqrt(np.mean(np.square(errors)))),
+                     "distance_from_fit_rms": float(np.sqrt(np.mean(np.abs(result["second_complex"] - fitted) ** 2)))})
+        end = start
+    return rows[::-1]
+
+
+def second_harmonic_steadiness(run, names, start: float, end: float) -> dict:
+    """How steady the second harmonic is over [start, end] at each gauge: its amplitude over each half
+    of the window and the modulus of its complex amplitude's change from one half to the other (a
+    regular wave's harmonics do not change once it is steady), the RMS of what the record holds at no
+    harmonic of the wave, and the RMS error that gives the second harmonic over the whole window
+    (harmonics.harmonic_noise)."""
+    middle = 0.5 * (start + end)
+    halves, change, non_harmonic, noise_error = [], [], [], []
+    for name in names:
+        eta = run.eta(name)
+        early = harmonics.harmonic_amplitudes(run.time, eta, run.period, start, middle)[1]
+        late = harmonics.harmonic_amplitudes(run.time, eta, run.period, middle, end)[1]
+        halves.append([abs(early), abs(late)])
+        change.append(abs(late - early))
+        rms, error = harmonics.harmonic_noise(run.time, eta, run.period, start, end)
+        non_harmonic.append(rms)
+        noise_error.append(error)
+    return {"second_halves": halves, "second_change": change, "non_harmonic_rms": non_harmonic,
+            "second_noise_error": noise_error}
 
 
 def free_wavenumber_scan(x, second, k_bound: float, k_free: float) -> dict:

@@ -10,6 +10,7 @@ from .decay import fit_incident_and_reflected, flat_part_decay
 from .harmonics import (
     harmonic_amplitudes,
     harmonic_analysis,
+    harmonic_noise,
     separate_second_harmonic,
     stokes_bound_amplitude,
 )
@@ -88,6 +89,7 @@ __all__ = [
     "gauge_statistics",
     "harmonic_amplitudes",
     "harmonic_analysis",
+    "harmonic_noise",
     "height_profile",
     "height_statistics",
     "heights_per_period",

@@ -54,6 +54,32 @@ def harmonic_amplitudes(t: np.ndarray, eta: np.ndarray, period: float, start: fl
     return 2.0 / (end - start) * phases @ (weights[used] * eta[used])
 
 
+def harmonic_noise(t: np.ndarray, eta: np.ndarray, period: float, start: float, end: float, order: int = 2,
+                   band: float = 0.3, highest_order: int = 5) -> tuple[float, float]:
+    """(rms, error): the RMS of what the record holds over [start, end] (whole periods) at no harmonic
+    of the wave, and the RMS error that gives the complex amplitude of the harmonic `order`.
+
+    The record less its mean and harmonics 1 to highest_order (least squares over the window) is the
+    noise. a_n = (2 / W) integral eta exp(-i n omega t) dt over a window of W seconds passes a band
+    1 / W wide about n omega, so a noise of one-sided density S there gives E|da_n|^2 = 2 S / W. S is
+    the noise's periodogram averaged over |f - n / T| <= band (Hz), leaving out the harmonics' bins,
+    where the fit has emptied it. The samples are taken as evenly spaced at their mean interval (the
+    solver's fall within a time step of it)."""
+    inside = (t >= start) & (t <= end) & np.isfinite(eta)
+    ti, record = t[inside], eta[inside]
+    omega = 2.0 * math.pi / period
+    basis = np.array([np.ones_like(ti)] + [f(n * omega * ti) for n in range(1, highest_order + 1)
+                                           for f in (np.cos, np.sin)]).T
+    coefficients, *_ = np.linalg.lstsq(basis, record, rcond=None)
+    noise = record - basis @ coefficients
+    step = (ti[-1] - ti[0]) / (ti.size - 1)
+    density = 2.0 * step / ti.size * np.abs(np.fft.rfft(noise)) ** 2
+    f = np.fft.rfftfreq(ti.size, step)
+    off_harmonic = np.abs(f * period - np.round(f * period)) * ti.size * step / period > 0.5
+    near = (np.abs(f - order / period) <= band) & off_harmonic
+    return float(np.std(noise)), float(np.sqrt(2.0 * density[near].mean() / (end - start)))
+
+
 def separate_second_harmonic(x, second, period: float, depth: float, gravity: float = 9.81) -> dict:
     """Bound and free complex amplitudes at 2 omega from the complex amplitudes `second` at x (m);
     CaseError if the gauges cannot tell the two apart."""
