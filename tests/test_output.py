@@ -99,6 +99,10 @@ def test_layout_of_run_file_snapshots_and_gauges(tmp_path):
           "gauges.elevation_x=[0.5]", "--set", "gauges.velocity_x=[0.3]", "--set", "gauges.sample_rate=1000",
           "--quiet", "--out", out])
     summary = json.loads((out / "summary.json").read_text())
+    head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"], capture_output=True, text=True)
+    if head.returncode == 0:  # run from a checkout (CI's clone): the run names its commit
+        assert summary["code"]["commit"] == head.stdout.strip()
+        assert isinstance(summary["code"]["modified"], bool)
     case = load_case(out / "case.toml")
     with h5py.File(out / "run.h5", "r") as run:
         assert run.attrs["layout"] == "mpisph-run/1"

@@ -2,8 +2,11 @@
 
 from __future__ import annotations
 
+import functools
 import math
+import subprocess
 import time
+from pathlib import Path
 
 from .. import __version__
 
@@ -27,6 +30,30 @@ def progress_line(sim, wall0: float, t_start: float, steps0: int, last_dt: float
             f"{rate * 60:7.3f} sim-s/min  {psps / 1e6:5.2f} M particle-steps/s  {clock(left)} left")
 
 
+@functools.lru_cache(maxsize=1)
+def code_commit() -> dict:
+    """The git commit of the checkout mpisph runs from and whether its tracked files differ from it;
+    None for both where mpisph is not run from its own checkout (an installed copy). Two runs of one
+    case give the same bits only on the same code, and the SPH amplifies a round-off into millimetres
+    within seconds, so a run says which code made it."""
+    package = Path(__file__).resolve().parent.parent
+
+    def git(*args):
+        return subprocess.run(["git", "-C", str(package), *args], capture_output=True, text=True, timeout=10)
+
+    try:
+        # the package must be tracked in the checkout git finds, not merely lie inside some repository
+        if git("ls-files", "--error-unmatch", "__init__.py").returncode != 0:
+            return {"commit": None, "modified": None}
+        head = git("rev-parse", "HEAD")
+        status = git("status", "--porcelain", "--untracked-files=no")
+    except (OSError, subprocess.TimeoutExpired):
+        return {"commit": None, "modified": None}
+    if head.returncode != 0 or status.returncode != 0:
+        return {"commit": None, "modified": None}
+    return {"commit": head.stdout.strip(), "modified": bool(status.stdout.strip())}
+
+
 def summary(sim, runner, output) -> dict:
     """The run's figures (every rank takes part; the dict is complete on rank 0)."""
     f = sim.fields
@@ -39,6 +66,7 @@ def summary(sim, runner, output) -> dict:
     timers.update({k: float(v) for k, v in decomp.timers.items()})
     out = {
         "mpisph_version": __version__,
+        "code": code_commit() if decomp.rank == 0 else {},
         "case": sim.case.case.name,
         "ranks": decomp.size,
         "steps": sim.step_count,
