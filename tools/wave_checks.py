@@ -188,15 +188,12 @@ def noise_travel(run, names, start: float, end: float) -> dict:
     harmonic of the wave, band-passed to NOISE_BAND_HZ, correlated over [start, end] at lags up to
     one period of the band's lowest frequency; the lag of the largest correlation gives the speed
     (positive: travelling away from the paddle). The medians over the pairs, and each pair's."""
-    omega = 2.0 * math.pi / run.period
-    t = np.arange(start, end, 1.0 / run.case.gauges.sample_rate)
-    basis = np.array([np.ones_like(t)] + [f(n * omega * t) for n in range(1, 6) for f in (np.cos, np.sin)]).T
+    t = np.arange(start, end, 1.0 / run.case.gauges.sample_rate)  # even, for the lags
     f = np.fft.rfftfreq(t.size, t[1] - t[0])
 
     def band_noise(name):
-        eta = np.interp(t, run.time, run.eta(name))
-        coefficients, *_ = np.linalg.lstsq(basis, eta, rcond=None)
-        spectrum = np.fft.rfft(eta - basis @ coefficients)
+        samples, noise = harmonics.non_harmonic_part(run.time, run.eta(name), run.period, start, end)
+        spectrum = np.fft.rfft(np.interp(t, samples, noise))
         spectrum[(f < NOISE_BAND_HZ[0]) | (f > NOISE_BAND_HZ[1])] = 0.0
         return np.fft.irfft(spectrum, t.size)
 

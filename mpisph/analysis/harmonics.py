@@ -54,24 +54,30 @@ def harmonic_amplitudes(t: np.ndarray, eta: np.ndarray, period: float, start: fl
     return 2.0 / (end - start) * phases @ (weights[used] * eta[used])
 
 
+def non_harmonic_part(t: np.ndarray, eta: np.ndarray, period: float, start: float, end: float,
+                      highest_order: int = 5) -> tuple[np.ndarray, np.ndarray]:
+    """(times, noise): the wet samples in [start, end] and the record there less its mean and
+    harmonics 1 to highest_order of the wave (least squares over the window)."""
+    inside = (t >= start) & (t <= end) & np.isfinite(eta)
+    ti = t[inside]
+    omega = 2.0 * math.pi / period
+    basis = np.array([np.ones_like(ti)] + [f(n * omega * ti) for n in range(1, highest_order + 1)
+                                           for f in (np.cos, np.sin)]).T
+    coefficients, *_ = np.linalg.lstsq(basis, eta[inside], rcond=None)
+    return ti, eta[inside] - basis @ coefficients
+
+
 def harmonic_noise(t: np.ndarray, eta: np.ndarray, period: float, start: float, end: float, order: int = 2,
                    band: float = 0.3, highest_order: int = 5) -> tuple[float, float]:
     """(rms, error): the RMS of what the record holds over [start, end] (whole periods) at no harmonic
     of the wave, and the RMS error that gives the complex amplitude of the harmonic `order`.
 
-    The record less its mean and harmonics 1 to highest_order (least squares over the window) is the
-    noise. a_n = (2 / W) integral eta exp(-i n omega t) dt over a window of W seconds passes a band
-    1 / W wide about n omega, so a noise of one-sided density S there gives E|da_n|^2 = 2 S / W. S is
-    the noise's periodogram averaged over |f - n / T| <= band (Hz), leaving out the harmonics' bins,
-    where the fit has emptied it. The samples are taken as evenly spaced at their mean interval (the
-    solver's fall within a time step of it)."""
-    inside = (t >= start) & (t <= end) & np.isfinite(eta)
-    ti, record = t[inside], eta[inside]
-    omega = 2.0 * math.pi / period
-    basis = np.array([np.ones_like(ti)] + [f(n * omega * ti) for n in range(1, highest_order + 1)
-                                           for f in (np.cos, np.sin)]).T
-    coefficients, *_ = np.linalg.lstsq(basis, record, rcond=None)
-    noise = record - basis @ coefficients
+    What non_harmonic_part leaves is the noise. a_n = (2 / W) integral eta exp(-i n omega t) dt over
+    a window of W seconds passes a band 1 / W wide about n omega, so a noise of one-sided density S
+    there gives E|da_n|^2 = 2 S / W. S is the noise's periodogram averaged over |f - n / T| <= band
+    (Hz), leaving out the harmonics' bins, where the fit has emptied it. The samples are taken as
+    evenly spaced at their mean interval (the solver's fall within a time step of it)."""
+    ti, noise = non_harmonic_part(t, eta, period, start, end, highest_order)
     step = (ti[-1] - ti[0]) / (ti.size - 1)
     density = 2.0 * step / ti.size * np.abs(np.fft.rfft(noise)) ** 2
     f = np.fft.rfftfreq(ti.size, step)
