@@ -708,3 +708,37 @@ def test_spectra_of_an_irregular_run_write_each_components_transfer(tmp_path):
     assert done.returncode == 0, done.stderr
     assert "note: no transfer.csv" in done.stdout + done.stderr
     assert not (tmp_path / "short_out" / "transfer.csv").exists()
+
+
+def test_the_flow_that_does_not_repeat():
+    """tools/periodicity.py's non_periodic_flow on a fixed lattice whose velocity is a wave of period 2 s
+    everywhere and, in one box, a drift growing by eps per cycle: the phase means take the wave out
+    exactly, so the box's cells hold eps sqrt((N^2 - 1) / 12) over N cycles (the RMS of eps times
+    0..N-1 about its mean, to round-off 1e-12) and the cells outside it nothing; the mean flow per
+    cycle near the paddle is the box's drift, eps n, over the box's share of that region."""
+    import importlib.util
+    spec = importlib.util.spec_from_file_location("periodicity", Path(__file__).resolve().parent.parent
+                                                  / "tools" / "periodicity.py")
+    periodicity = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(periodicity)
+    spacing, cell, period, per_period, cycles, eps = 0.02, 0.06, 2.0, 8, 5, 0.01
+    x, z = (a.ravel() for a in np.meshgrid(np.arange(0.01, 1.2, spacing), np.arange(0.01, 0.6, spacing),
+                                           indexing="ij"))
+    box = (x > 0.06) & (x < 0.30) & (z > 0.06) & (z < 0.42)
+    frames = []
+    for n in range(cycles):
+        for j in range(per_period):
+            t = 10.0 + (n + j / per_period) * period
+            wave = 0.2 * np.cos(2 * math.pi * t / period - 1.5 * x) * np.exp(z)
+            frames.append((t, x, z, wave + np.where(box, eps * n, 0.0), 0.5 * wave))
+    result = periodicity.non_periodic_flow(frames, period, per_period, cell, (1.2, 0.6))
+    xs, zs, rms = result["x"], result["z"], result["rms"]
+    # the cells whose cloud-in-cell reach (one cell either way) lies inside the box
+    inner = ((xs > 0.06 + cell) & (xs < 0.30 - cell))[:, None] & ((zs > 0.06 + cell) & (zs < 0.42 - cell))[None, :]
+    far = ((xs > 0.4) & (xs < 1.1))[:, None] & ((zs > 0.06) & (zs < 0.5))[None, :]
+    assert inner.sum() > 0 and far.sum() > 50
+    assert np.allclose(rms[inner], eps * math.sqrt((cycles ** 2 - 1) / 12.0), rtol=1e-12, atol=0)
+    assert np.nanmax(rms[far]) < 1e-12
+    drift = result["cycle_mean_near_paddle"]
+    assert sorted(drift) == list(range(cycles)) and drift[0] < 1e-12 < drift[1] < drift[2]
+    assert drift[3] == pytest.approx(3 * drift[1], rel=1e-9)
