@@ -742,3 +742,7 @@ def test_the_flow_that_does_not_repeat():
     drift = result["cycle_mean_near_paddle"]
     assert sorted(drift) == list(range(cycles)) and drift[0] < 1e-12 < drift[1] < drift[2]
     assert drift[3] == pytest.approx(3 * drift[1], rel=1e-9)
+    still = periodicity.non_periodic_flow([(t, x, z, np.full(x.size, 0.003), 0.0 * x) for t in (1.0, 2.0, 3.0)],
+                                          None, None, cell, (1.2, 0.6))
+    wet = np.isfinite(still["rms"])
+    assert wet.sum() > 100 and np.allclose(still["rms"][wet], 0.003, rtol=1e-12)

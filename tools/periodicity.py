@@ -7,7 +7,9 @@ period T. The snapshots at one phase (t0, t0 + T, t0 + 2T, ...) are gridded (clo
 --cell metres) and the phase's mean over the cycles taken out: what is left is the part of the flow
 that does not repeat. Its RMS speed is printed by distance from the paddle and height above the bed
 (cells wet in every cycle only), with the mean flow over each cycle near the paddle, and mapped with
---png. The run needs snapshots a whole fraction of T apart (run.snapshot_interval = T / n).
+--png. The run needs snapshots a whole fraction of T apart (run.snapshot_interval = T / n). A run
+with no wavemaker (still water) should stay at rest: there the whole velocity is what is left, from
+every snapshot from --from on.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from mpisph import analysis
+from mpisph.analysis.theory import wave_period
+from mpisph.config import load_case
 from mpisph.errors import CaseError
 
 FLUID = 0
@@ -54,12 +57,16 @@ def non_periodic_flow(frames, period: float, per_period: int, cell: float, exten
     """frames: (t, x, z, u, w) of the fluid at times t0 + (n + j / per_period) period, t0 the first's
     (to within a time step: the snapshots fall on the first step past each). Returns the cell centres,
     the RMS non-periodic speed per cell (NaN where a cell is dry in some cycle or its phase has fewer than
-    three cycles), and per cycle the RMS of the cycle's mean flow within NEAR_PADDLE_M of x = 0."""
+    three cycles), and per cycle the RMS of the cycle's mean flow within NEAR_PADDLE_M of x = 0.
+    period None: still water, whose every snapshot is measured against rest (one cycle per snapshot)."""
     nx, nz = int(round(extent[0] / cell)), int(round(extent[1] / cell))
     phases, cycles = {}, {}
     t0 = frames[0][0]
-    for t, x, z, u, w in frames:
-        cycle, phase = divmod(round((t - t0) / period * per_period), per_period)
+    for index, (t, x, z, u, w) in enumerate(frames):
+        if period is None:
+            cycle, phase = index, 0
+        else:
+            cycle, phase = divmod(round((t - t0) / period * per_period), per_period)
         weight, gu, gw = grid(x, z, u, w, cell, (nx, nz))
         wet = weight > 0.5
         phases.setdefault(phase, []).append((wet, gu, gw))
@@ -71,7 +78,8 @@ def non_periodic_flow(frames, period: float, per_period: int, cell: float, exten
         wet = np.all([i[0] for i in items], axis=0)
         for name in (1, 2):
             values = np.array([np.where(wet, i[name], 0.0) for i in items])
-            squares += ((values - values.mean(axis=0)) ** 2).sum(axis=0)
+            reference = 0.0 if period is None else values.mean(axis=0)
+            squares += ((values - reference) ** 2).sum(axis=0)
         count += np.where(wet, len(items), 0)
     with np.errstate(invalid="ignore", divide="ignore"):
         rms = np.where(count > 0, np.sqrt(squares / count), np.nan)
@@ -89,9 +97,10 @@ def non_periodic_flow(frames, period: float, per_period: int, cell: float, exten
     return {"x": xs, "z": zs, "rms": rms, "cycle_mean_near_paddle": per_cycle}
 
 
-def read_frames(run_dir: Path, t0: float, t1: float, period: float):
-    """(t, x, z, u, w) of the fluid in every snapshot from t0 to t1, and the snapshots per period;
-    CaseError if they are not a whole fraction of the period apart or too few."""
+def read_frames(run_dir: Path, t0: float, t1: float, period):
+    """(t, x, z, u, w) of the fluid in every snapshot from t0 to t1, and the snapshots per period (None
+    for still water, period None); CaseError if they are not a whole fraction of the period apart or
+    too few."""
     path = run_dir / "run.h5"
     if not path.is_file():
         raise CaseError(f"{run_dir} has no run.h5; give the --out directory of a run with snapshots")
@@ -101,8 +110,8 @@ def read_frames(run_dir: Path, t0: float, t1: float, period: float):
         if len(chosen) < 2:
             raise CaseError(f"{run_dir} has fewer than two snapshots from {t0:g} s to {t1:g} s; rerun with "
                             f"--set run.snapshot_interval=... (a fraction of the wave period)")
-        per_period = period / (chosen[1][1] - chosen[0][1])
-        if abs(per_period - round(per_period)) > 0.01:
+        per_period = None if period is None else period / (chosen[1][1] - chosen[0][1])
+        if per_period is not None and abs(per_period - round(per_period)) > 0.01:
             raise CaseError(f"the snapshots are not a whole fraction of the wave period {period:g} s apart; "
                             f"rerun with --set run.snapshot_interval={period / 8:g}")
         frames = []
@@ -110,23 +119,33 @@ def read_frames(run_dir: Path, t0: float, t1: float, period: float):
             snap = f["snapshots"][f"{step:08d}"]
             fluid = snap["kind"][:] == FLUID
             frames.append((float(t), *(snap[n][:][fluid].astype(float) for n in ("x", "z", "u", "w"))))
-    return frames, int(round(per_period))
+    return frames, None if per_period is None else int(round(per_period))
 
 
-def table(result: dict, depth: float) -> list[str]:
+def band_rms(result: dict, depth: float) -> list[dict]:
+    """The RMS speed over the cells of each band of distance from the paddle and height above the bed
+    (NaN where no cell of a band is wet throughout)."""
     xs, zs, rms = result["x"], result["z"], result["rms"]
-    lines = ["x from the paddle (m)  " + " ".join(f"{lo:.1f}-{hi:.1f} d" for lo, hi in
-                                             zip(HEIGHT_BANDS[:-1], HEIGHT_BANDS[1:])) + "   (mm/s RMS)"]
+    rows = []
     for lo, hi in zip(X_BANDS[:-1], X_BANDS[1:]):
         if lo >= xs[-1]:
             break
-        row = []
+        speeds = []
         for zlo, zhi in zip(HEIGHT_BANDS[:-1], HEIGHT_BANDS[1:]):
             inside = ((xs >= lo) & (xs < hi))[:, None] & ((zs >= zlo * depth) & (zs < zhi * depth))[None, :]
             values = rms[inside]
             values = values[np.isfinite(values)]
-            row.append(f"{1000 * np.sqrt(np.mean(values ** 2)):9.1f}" if values.size else f"{'-':>9}")
-        lines.append(f"{lo:5.2f} - {hi:5.2f}          " + " ".join(row))
+            speeds.append(float(np.sqrt(np.mean(values ** 2))) if values.size else float("nan"))
+        rows.append({"x_m": [lo, hi], "rms_m_s": speeds})
+    return rows
+
+
+def table(rows: list[dict]) -> list[str]:
+    lines = ["x from the paddle (m)  " + " ".join(f"{lo:.1f}-{hi:.1f} d" for lo, hi in
+                                             zip(HEIGHT_BANDS[:-1], HEIGHT_BANDS[1:])) + "   (mm/s RMS)"]
+    for row in rows:
+        cells = " ".join(f"{1000 * v:9.1f}" if np.isfinite(v) else f"{'-':>9}" for v in row["rms_m_s"])
+        lines.append(f"{row['x_m'][0]:5.2f} - {row['x_m'][1]:5.2f}          " + cells)
     return lines
 
 
@@ -138,27 +157,38 @@ def main(argv=None) -> None:
     p.add_argument("--cell", type=float, default=0.06, help="grid cell (m)")
     p.add_argument("--x-max", type=float, default=6.0, help="how far from the paddle to map (m)")
     p.add_argument("--png", help="write the map here")
-    p.add_argument("--json", help="write the table's numbers here")
+    p.add_argument("--json", help="write the table and the flow near the paddle here")
     a = p.parse_args(argv)
     try:
-        run = analysis.load_run(a.run)
-        depth = run.case.geometry.water_depth
-        frames, per_period = read_frames(Path(a.run), a.t0, a.t1, run.period)
+        case_file = Path(a.run) / "case.toml"
+        if not case_file.is_file():
+            raise CaseError(f"{a.run} is not an mpisph run directory (it has no case.toml); give the --out "
+                            f"directory of a run with snapshots")
+        case = load_case(case_file)
+        period = None if case.wavemaker.kind == "none" else wave_period(case)
+        depth = case.geometry.water_depth
+        frames, per_period = read_frames(Path(a.run), a.t0, a.t1, period)
     except CaseError as exc:
         sys.exit(f"periodicity: error: {exc}")
-    result = non_periodic_flow(frames, run.period, per_period, a.cell, (a.x_max, depth * 1.3))
+    result = non_periodic_flow(frames, period, per_period, a.cell, (a.x_max, depth * 1.3))
     cycles = result["cycle_mean_near_paddle"]
-    print(f"{a.run}: the velocity's non-periodic part, {len(frames)} snapshots from {frames[0][0]:.2f} s, "
-          f"period {run.period:g} s, cells {a.cell:g} m")
-    print("\n".join(table(result, depth)))
-    print(f"mean flow over each cycle within {NEAR_PADDLE_M} m of the paddle (mm/s RMS): "
-          + " ".join(f"{frames[0][0] + c * run.period:.0f} s {1000 * v:.0f}" for c, v in cycles.items()))
+    what = "still water: the speed" if period is None else f"period {period:g} s: the non-periodic speed"
+    print(f"{a.run}: {what}, {len(frames)} snapshots from {frames[0][0]:.2f} s, cells {a.cell:g} m")
+    rows = band_rms(result, depth)
+    print("\n".join(table(rows)))
+    # when each cycle starts (with still water, each snapshot)
+    starts = {c: frames[c][0] if period is None else frames[0][0] + c * period for c in cycles}
+    what = "at each snapshot" if period is None else "over each cycle"
+    print(f"mean flow {what} within {NEAR_PADDLE_M} m of the paddle (mm/s RMS): "
+          + " ".join(f"{starts[c]:.1f} s {1000 * v:.0f}" for c, v in cycles.items()))
     if a.json:
-        Path(a.json).write_text(json.dumps({"run": str(a.run), "cell_m": a.cell, "x": result["x"].tolist(),
-                                            "z": result["z"].tolist(),
-                                            "rms_m_s": np.where(np.isfinite(result["rms"]), result["rms"],
-                                                                -1.0).tolist(),
-                                            "cycle_mean_near_paddle_m_s": {str(k): v for k, v in cycles.items()}}))
+        Path(a.json).write_text(json.dumps({
+            "run": str(a.run), "still_water": period is None, "from_s": frames[0][0], "to_s": frames[-1][0],
+            "cell_m": a.cell, "height_bands_over_depth": HEIGHT_BANDS,
+            "bands": [{"x_m": r["x_m"], "rms_m_s": [v if np.isfinite(v) else None for v in r["rms_m_s"]]}
+                      for r in rows],
+            "near_paddle_m": NEAR_PADDLE_M,
+            "near_paddle_flow_m_s": {f"{start:.2f}": cycles[c] for c, start in starts.items()}}, indent=1))
     if a.png:
         import matplotlib
         matplotlib.use("Agg")
