@@ -17,7 +17,7 @@ from mpi4py import MPI
 from test_physics import still_tank_interior
 
 from mpisph.config import load_case, parse_override
-from mpisph.physics.correction import correction_matrices
+from mpisph.physics.correction import CORRECTION_WALLS, correction_matrices
 from mpisph.physics.eos import equation_of_state
 from mpisph.physics.kernels import KERNELS
 from mpisph.physics.neighbours import Grid, local_grid
@@ -26,7 +26,7 @@ from mpisph.physics.schemes import compute_scheme_rates
 from mpisph.physics.sps import sps_stress
 from mpisph.solver.loop import run_in_memory
 from mpisph.solver.simulation import Simulation
-from mpisph.state import FLUID, Particles
+from mpisph.state import FLUID, WALL, Particles
 
 RHO0, C0, GAMMA = 1000.0, 20.0, 7.0
 B_COEF = C0 * C0 * RHO0 / GAMMA
@@ -363,6 +363,49 @@ def test_correction_is_the_identity_on_a_regular_lattice():
     assert abs(l_xz) < 1e-12
     inside = _interior(x, z, CUBIC.support * LATTICE_H)
     assert np.abs(matrices[inside] - [1.0, 0.0, 1.0]).max() < 0.015
+
+
+def test_correction_beside_walls_can_be_left_out():
+    """A lattice on a bed beside a vertical wall, both staggered walls of two layers dx/2 apart. With
+    kernel_correction_walls = "none" every fluid particle with a wall particle in its support has L = I
+    exactly, with "beds" every one whose wall particles lie more beside it than below, and every other
+    one the bitwise same L as with "all"; with "all" the particles beside the walls have L near 0.7 I
+    (the walls' overweight), so the choices differ there."""
+    dx = LATTICE_DX
+    h = LATTICE_H
+    fx, fz = (a.ravel() for a in np.meshgrid(np.arange(0.5 * dx, 0.6, dx), np.arange(0.5 * dx, 0.6, dx),
+                                             indexing="ij"))
+    rows = np.arange(-0.5 * dx, 0.6, dx)
+    columns = np.arange(-dx, 0.6, dx)
+    wx = np.concatenate([np.full(rows.size, 0.0), np.full(rows.size, -0.5 * dx), columns, columns + 0.5 * dx])
+    wz = np.concatenate([rows + 0.5 * dx, rows, np.full(columns.size, 0.0), np.full(columns.size, -0.5 * dx)])
+    x, z = np.concatenate([fx, wx]), np.concatenate([fz, wz])
+    kind = np.concatenate([np.full(fx.size, FLUID), np.full(wx.size, WALL)]).astype(np.int8)
+    zero = np.zeros_like(x)
+    particles = Particles(x, z, zero, zero, np.full(x.size, RHO0), np.full(x.size, RHO0 * dx * dx), kind,
+                          np.arange(x.size, dtype=np.int64))
+    matrices = {}
+    for walls, code in CORRECTION_WALLS.items():
+        params = _params(h, kernel_correction=True, correction_walls=code)
+        prepared = prepare(particles, local_grid(x, x.min() - 1.0, CUBIC.support * h), params)
+        out = np.empty((x.size, 3))
+        out[prepared.order] = correction_matrices(prepared, params).T
+        matrices[walls] = out[:fx.size]
+    reach = CUBIC.support * h
+    near = [((wx - a) ** 2 + (wz - b) ** 2 < reach ** 2) for a, b in zip(fx, fz)]
+    beside_wall = np.array([n.any() for n in near])
+    # where the walls in the support lie, weighted as the kernel weights them
+    weights = [CUBIC.w(np.sqrt((wx[n] - a) ** 2 + (wz[n] - b) ** 2) / h) for n, a, b in zip(near, fx, fz)]
+    sideways = np.array([n.any() and abs(np.sum(g * (wx[n] - a))) > abs(np.sum(g * (wz[n] - b)))
+                         for n, g, a, b in zip(near, weights, fx, fz)])
+    assert sideways.sum() > 10 and (beside_wall & ~sideways).sum() > 10 and (~beside_wall).sum() > 100
+    identity = [1.0, 0.0, 1.0]
+    assert np.all(matrices["none"][beside_wall] == identity)
+    assert np.all(matrices["beds"][sideways] == identity)
+    assert np.array_equal(matrices["beds"][~sideways], matrices["all"][~sideways])
+    assert np.array_equal(matrices["none"][~beside_wall], matrices["all"][~beside_wall])
+    assert np.abs(matrices["all"][sideways] - identity).max() > 0.2
+    assert np.abs(matrices["beds"][beside_wall & ~sideways] - identity).max() > 0.2
 
 
 def test_corrected_gradient_of_a_linear_field_is_exact_on_a_jittered_lattice():

@@ -129,6 +129,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
         "kernel_correction_continuity": _k(bool, True, "", "With kernel_correction: the corrected gradient "
                                            "in the continuity equation too (true), or in the momentum "
                                            "equation alone (false; docs/schemes.md)."),
+        "kernel_correction_walls": _k(str, "all", "", "With kernel_correction: beside which boundaries the "
+                                      "corrected gradient applies: all of them (all), the bed and slopes but "
+                                      "not vertical walls such as the paddle and end wall (beds: where the "
+                                      "boundary particles in the support lie more beside than below), or none "
+                                      "(the plain gradient wherever a boundary particle is in the support); "
+                                      "beside a vertical wall the correction drives a circulation in still "
+                                      "water (docs/schemes.md).", choices=("all", "beds", "none")),
     },
     "boundary": {
         "kind": _k(str, "dbc", "", "Wall, bed and paddle treatment: the paper's dynamic boundary particles "

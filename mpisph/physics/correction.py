@@ -19,6 +19,10 @@ Wendland C2 at h = 1.67 dx on the square lattice; 0.75 to 0.9 on the row below t
 Elsewhere, and for boundary particles (the pair sums use only the fluid particles' L), L is the
 identity. Beside the dynamic boundaries the kernel sum is about 1.4 (a staggered wall holds twice the
 particles its volumes account for) and L about 0.7 I: the correction undoes that overweight too.
+Beside a vertical wall that L changes across the support while the pressure grows downwards, and the
+pressure term's P grad L has a curl that drives a circulation down the wall (docs/schemes.md);
+physics.kernel_correction_walls = "beds" keeps L = I where the boundary in the support lies more
+beside the particle than below or above it, "none" wherever a boundary particle is in it.
 
 This is a pre-pass of the pair sums (physics/schemes.py): every local particle's matrix from its own
 windows, in their order, so a ghost's matrix is bitwise its owner's as long as the halo holds the
@@ -38,6 +42,10 @@ from .vector import INNER, VECTOR
 
 FULL_SUPPORT = 0.9
 DETERMINANT_LIMIT = 0.25
+# physics.kernel_correction_walls: beside which boundaries L applies (the boundary particles in a
+# support lie more beside the particle than below or above it: a vertical wall)
+WALLS_ALL, WALLS_BEDS, WALLS_NONE = 0, 1, 2
+CORRECTION_WALLS = {"all": WALLS_ALL, "beds": WALLS_BEDS, "none": WALLS_NONE}
 
 
 @nb.njit(**INNER)
@@ -63,6 +71,27 @@ def _moments(kernel_g, kernel_w, j0, j1, a, s, inv_h, inv_h2, inv_h4):
     return a_xx, a_xz, a_zz, kernel_sum
 
 
+@nb.njit(**INNER)
+def _boundary_moments(kernel_w, j0, j1, a, s, inv_h, inv_h2):
+    """Over the boundary particles among candidates j0 .. j1 - 1: the kernel sum and the first moment
+    sum_b V_b W_ab (r_b - r_a), which points to where the boundary lies. A pass of its own so that the
+    correction beside every boundary, the default, costs what it did."""
+    xa = s.x[a]
+    za = s.z[a]
+    boundary_sum = 0.0
+    moment_x = 0.0
+    moment_z = 0.0
+    for b in range(np.uint64(j0), np.uint64(j1)):
+        rx = xa - s.x[b]
+        rz = za - s.z[b]
+        q = math.sqrt(rx * rx + rz * rz) * inv_h
+        value = s.volume[b] * kernel_w(q) * inv_h2 * (1.0 - s.fluid[b])
+        boundary_sum += value
+        moment_x -= value * rx
+        moment_z -= value * rz
+    return boundary_sum, moment_x, moment_z
+
+
 @nb.njit(cache=True, inline="always")
 def inverse_or_identity(a_xx, a_xz, a_zz, kernel_sum):
     """(L_xx, L_xz, L_zz) of L = A^(-1) for the symmetric A; the identity where the support is not full
@@ -74,7 +103,7 @@ def inverse_or_identity(a_xx, a_xz, a_zz, kernel_sum):
 
 
 @nb.njit(**INNER)
-def _matrices(kernel_g, kernel_w, ranges, s, h, out):
+def _matrices(kernel_g, kernel_w, ranges, s, h, walls, out):
     inv_h = 1.0 / h
     inv_h2 = inv_h * inv_h
     inv_h4 = inv_h2 * inv_h2
@@ -93,6 +122,19 @@ def _matrices(kernel_g, kernel_w, ranges, s, h, out):
             a_xz += m_xz
             a_zz += m_zz
             kernel_sum += m_w
+        if walls != WALLS_ALL:
+            boundary_sum = 0.0
+            moment_x = 0.0
+            moment_z = 0.0
+            for k in range(ranges.shape[1]):
+                m_b, m_x, m_z = _boundary_moments(kernel_w, ranges[a, k, 0], ranges[a, k, 1], a, s, inv_h, inv_h2)
+                boundary_sum += m_b
+                moment_x += m_x
+                moment_z += m_z
+            # "beds": a boundary more beside the particle than below or above it is a vertical wall
+            if boundary_sum > 0.0 and (walls == WALLS_NONE or abs(moment_x) > abs(moment_z)):
+                out[0, a], out[1, a], out[2, a] = 1.0, 0.0, 1.0
+                continue
         out[0, a], out[1, a], out[2, a] = inverse_or_identity(a_xx, a_xz, a_zz, kernel_sum)
 
 
@@ -103,11 +145,11 @@ def correction_matrices(prepared, params):
     s = prepared.sorted
     out = np.empty((3, prepared.order.size))
     if params.kid == CUBIC:
-        _matrices(cubic_g, cubic_w, prepared.ranges, s, params.h, out)
+        _matrices(cubic_g, cubic_w, prepared.ranges, s, params.h, params.correction_walls, out)
     elif params.kid == WENDLAND:
-        _matrices(wendland_g, wendland_w, prepared.ranges, s, params.h, out)
+        _matrices(wendland_g, wendland_w, prepared.ranges, s, params.h, params.correction_walls, out)
     elif params.kid == QUINTIC:
-        _matrices(quintic_g, quintic_w, prepared.ranges, s, params.h, out)
+        _matrices(quintic_g, quintic_w, prepared.ranges, s, params.h, params.correction_walls, out)
     else:
-        _matrices(gaussian_g, gaussian_w, prepared.ranges, s, params.h, out)
+        _matrices(gaussian_g, gaussian_w, prepared.ranges, s, params.h, params.correction_walls, out)
     return out

@@ -40,8 +40,8 @@ PairParameters = namedtuple("PairParameters", "kid h support rho0 b_coef gamma c
                                               "boundary_viscosity_factor xsph delta boundary_continuity "
                                               "riemann riemann_limiter laminar_sps kinematic_viscosity "
                                               "sps_smagorinsky sps_blin dx kernel_correction "
-                                              "corrected_continuity",
-                            defaults=(False, 3.0, False, 0.0, 0.12, 0.0066, 0.0, False, True))
+                                              "corrected_continuity correction_walls",
+                            defaults=(False, 3.0, False, 0.0, 0.12, 0.0066, 0.0, False, True, 0))
 # the outputs, one row per owned particle; shift has 4 columns with shifting and 0 rows without
 Rates = namedtuple("Rates", "drho ax az xu xw mu shift")
 RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")

@@ -18,6 +18,7 @@ from ..errors import CaseError, Interrupted, RunError
 from ..geometry.flume import build
 from ..geometry.gauges import make_gauges
 from ..parallel.decomposition import Decomposition
+from ..physics.correction import CORRECTION_WALLS
 from ..physics.damping import damp_velocities
 from ..physics.eos import hydrostatic_density, tait_b
 from ..physics.interpolation import surface_elevations
@@ -76,7 +77,8 @@ class Simulation:
                                               case.boundary.kind == "dbc", ph.riemann, ph.riemann_limiter,
                                               ph.viscosity == "laminar_sps", ph.kinematic_viscosity,
                                               ph.sps_smagorinsky, ph.sps_blin, case.particles.dx,
-                                              ph.kernel_correction, ph.kernel_correction_continuity)
+                                              ph.kernel_correction, ph.kernel_correction_continuity,
+                                              CORRECTION_WALLS[ph.kernel_correction_walls])
         self.integrator = make_integrator(case)
         self.wavemaker = make_wavemaker(case)
         self.absorber = self.wavemaker if isinstance(self.wavemaker, ActiveAbsorber) else None
