@@ -25,8 +25,8 @@ import numpy as np
 from mpisph.analysis.theory import wave_period
 from mpisph.config import load_case
 from mpisph.errors import CaseError
+from mpisph.state import FLUID
 
-FLUID = 0
 # distance from the paddle's rest position (m) and height above the bed (fractions of the depth)
 X_BANDS = [0.0, 0.12, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0]
 HEIGHT_BANDS = [0.0, 0.2, 0.4, 0.6, 0.8, 1.0]
@@ -53,7 +53,7 @@ def grid(x, z, u, w, cell: float, shape) -> tuple[np.ndarray, np.ndarray, np.nda
         return (weight.reshape(shape), (su / weight).reshape(shape), (sw / weight).reshape(shape))
 
 
-def non_periodic_flow(frames, period: float, per_period: int, cell: float, extent) -> dict:
+def non_periodic_flow(frames, period: float | None, per_period: int | None, cell: float, extent) -> dict:
     """frames: (t, x, z, u, w) of the fluid at times t0 + (n + j / per_period) period, t0 the first's
     (to within a time step: the snapshots fall on the first step past each). Returns the cell centres,
     the RMS non-periodic speed per cell (NaN where a cell is dry in some cycle or its phase has fewer than
