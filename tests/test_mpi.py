@@ -74,8 +74,10 @@ def test_dam_break_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run, scheme
 
 
 @pytest.mark.timeout(400)
-@pytest.mark.parametrize("lever", ["physics.riemann=true", 'physics.viscosity="laminar_sps"',
-                                   "physics.kernel_correction=true"])
+@pytest.mark.parametrize("lever", [("physics.riemann=true",), ('physics.viscosity="laminar_sps"',),
+                                   ("physics.kernel_correction=true",),
+                                   ("physics.kernel_correction=true", 'physics.kernel_correction_pressure="dynamic"')],
+                         ids=["riemann", "laminar_sps", "kernel_correction", "kernel_correction_dynamic"])
 def test_dam_break_with_each_scheme_lever_bitwise_identical_on_1_2_3_ranks(tmp_path, mpisph_run, lever):
     """The low-dissipation levers (docs/schemes.md) keep every field bitwise independent of the rank
     count: the SPS stress and the correction matrix are computed for every local particle over its own
@@ -83,8 +85,10 @@ def test_dam_break_with_each_scheme_lever_bitwise_identical_on_1_2_3_ranks(tmp_p
     particle meets has its whole neighbourhood on the rank (without it the correction's
     2-rank run differs). Symplectic steps with shifting and rebalancing, as above."""
     common = ["run/dam_break.toml", "--t-end", "0.05", "--set", "particles.dx=0.01", "--set",
-              "physics.shifting=2", "--set", lever, "--set", "decomposition.rebalance_interval=50", "--set",
+              "physics.shifting=2", "--set", "decomposition.rebalance_interval=50", "--set",
               "decomposition.imbalance_threshold=0.0", "--quiet"]
+    for setting in lever:
+        common += ["--set", setting]
     states = final_states(mpisph_run, tmp_path, common, ranks=(1, 2, 3))
     assert states[1][0]["step"] > 300
     for ranks in (2, 3):

@@ -18,7 +18,7 @@ from test_physics import still_tank_interior
 
 from mpisph.config import load_case, parse_override
 from mpisph.physics.correction import CORRECTION_WALLS, correction_matrices
-from mpisph.physics.eos import equation_of_state
+from mpisph.physics.eos import equation_of_state, hydrostatic_density
 from mpisph.physics.kernels import KERNELS
 from mpisph.physics.neighbours import Grid, local_grid
 from mpisph.physics.rates import PairParameters, compute_rates, empty_rates, prepare
@@ -223,6 +223,34 @@ def test_correction_of_the_momentum_alone_leaves_the_plain_density_rate():
     np.testing.assert_array_equal(momentum_only.ax, both.ax)
     np.testing.assert_array_equal(momentum_only.az, both.az)
     force = mass[:, None] * np.stack([momentum_only.ax, momentum_only.az], axis=1)
+    assert np.all(np.abs(force.sum(axis=0)) <= 1e-13 * np.abs(force).sum())
+
+
+def test_correction_of_the_dynamic_pressure_alone():
+    """kernel_correction_pressure = "dynamic": the still water's hydrostatic pressure rho0 g (d - z) keeps
+    the plain gradient and the correction acts on the rest. On the jittered cloud under gravity, at rest
+    with the hydrostatic density of a level d above it, the rest is round-off, so the accelerations are
+    the uncorrected scheme's (1e-10 of the largest pressure acceleration: the Tait pressure and rho0 g
+    (d - z) agree to a few roundings, amplified by the sums), while the full correction's differ (the
+    jitter makes L differ from I by some per cent); in motion, with a perturbed density, the pair forces
+    still cancel (1e-13, as above)."""
+    x, z, u, w, rho, mass, dx = _cloud(0.2)
+    h = 1.3 * dx
+    gravity = 9.81
+    level = z.max() + dx
+    at_rest = hydrostatic_density(level - z, RHO0, gravity, C0, GAMMA)
+    still = np.zeros_like(x)
+    plain = _rates(x, z, still, still, at_rest, mass, _params(h, gravity=gravity, dx=dx))
+    total = _rates(x, z, still, still, at_rest, mass, _params(h, gravity=gravity, dx=dx, kernel_correction=True))
+    dynamic = _rates(x, z, still, still, at_rest, mass, _params(h, gravity=gravity, dx=dx, kernel_correction=True,
+                                                                correction_dynamic=True, still_water_level=level))
+    scale = np.hypot(plain.ax, plain.az + gravity).max()
+    for got in (dynamic.ax - plain.ax, dynamic.az - plain.az):
+        assert np.abs(got).max() <= 1e-10 * scale
+    assert np.hypot(total.ax - plain.ax, total.az - plain.az).max() > 1e-3 * scale
+    moving = _rates(x, z, u, w, rho * at_rest / RHO0, mass, _params(h, gravity=gravity, dx=dx, kernel_correction=True,
+                                                                    correction_dynamic=True, still_water_level=level))
+    force = mass[:, None] * np.stack([moving.ax, moving.az + gravity], axis=1)
     assert np.all(np.abs(force.sum(axis=0)) <= 1e-13 * np.abs(force).sum())
 
 

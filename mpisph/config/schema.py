@@ -136,6 +136,13 @@ SCHEMA: dict[str, dict[str, Key]] = {
                                       "(the plain gradient wherever a boundary particle is in the support); "
                                       "beside a vertical wall the correction drives a circulation in still "
                                       "water (docs/schemes.md).", choices=("all", "beds", "none")),
+        "kernel_correction_pressure": _k(str, "total", "", "With kernel_correction: which pressure the "
+                                         "corrected gradient acts on: all of it (total), or what is left of it "
+                                         "after the still water's hydrostatic pressure rho0 g (d - z), d the "
+                                         "level the water is filled to (water_depth; a dam break's "
+                                         "column_height), which keeps the plain gradient (dynamic): beside a "
+                                         "vertical wall the correction of the whole pressure drives a "
+                                         "circulation (docs/schemes.md).", choices=("total", "dynamic")),
     },
     "boundary": {
         "kind": _k(str, "dbc", "", "Wall, bed and paddle treatment: the paper's dynamic boundary particles "

@@ -22,7 +22,10 @@ particles its volumes account for) and L about 0.7 I: the correction undoes that
 Beside a vertical wall that L changes across the support while the pressure grows downwards, and the
 pressure term's P grad L has a curl that drives a circulation down the wall (docs/schemes.md);
 physics.kernel_correction_walls = "beds" keeps L = I where the boundary in the support lies more
-beside the particle than below or above it, "none" wherever a boundary particle is in it.
+beside the particle than below or above it, "none" wherever a boundary particle is in it;
+physics.kernel_correction_pressure = "dynamic" keeps the correction everywhere but leaves the still
+water's hydrostatic pressure with the plain gradient (hydrostatic_shares), so that L multiplies only
+what is left of the pressure.
 
 This is a pre-pass of the pair sums (physics/schemes.py): every local particle's matrix from its own
 windows, in their order, so a ghost's matrix is bitwise its owner's as long as the halo holds the
@@ -152,4 +155,17 @@ def correction_matrices(prepared, params):
         _matrices(quintic_g, quintic_w, prepared.ranges, s, params.h, params.correction_walls, out)
     else:
         _matrices(gaussian_g, gaussian_w, prepared.ranges, s, params.h, params.correction_walls, out)
+    return out
+
+
+@nb.njit(**VECTOR)
+def hydrostatic_shares(prepared, params):
+    """P_h / rho^2 of every sorted particle for the still water's hydrostatic pressure P_h = rho0 g
+    (d - z), d the case's water depth: the share of the pressure that keeps the plain gradient when the
+    correction acts on the rest alone (physics.kernel_correction_pressure = "dynamic")."""
+    s = prepared.sorted
+    rho0_g = params.rho0 * params.gravity
+    out = np.empty(prepared.order.size)
+    for a in range(out.size):
+        out[a] = rho0_g * (params.still_water_level - s.z[a]) / (s.rho[a] * s.rho[a])
     return out

@@ -40,8 +40,9 @@ PairParameters = namedtuple("PairParameters", "kid h support rho0 b_coef gamma c
                                               "boundary_viscosity_factor xsph delta boundary_continuity "
                                               "riemann riemann_limiter laminar_sps kinematic_viscosity "
                                               "sps_smagorinsky sps_blin dx kernel_correction "
-                                              "corrected_continuity correction_walls",
-                            defaults=(False, 3.0, False, 0.0, 0.12, 0.0066, 0.0, False, True, 0))
+                                              "corrected_continuity correction_walls "
+                                              "correction_dynamic still_water_level",
+                            defaults=(False, 3.0, False, 0.0, 0.12, 0.0066, 0.0, False, True, 0, False, 0.0))
 # the outputs, one row per owned particle; shift has 4 columns with shifting and 0 rows without
 Rates = namedtuple("Rates", "drho ax az xu xw mu shift")
 RATE_NAMES = ("drho", "ax", "az", "xu", "xw", "mu")
@@ -52,7 +53,7 @@ def empty_rates(n_owned: int, shifting: bool) -> Rates:
 
 
 @nb.njit(**INNER)
-def fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction):
+def fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction, hydrostatic):
     """A fluid particle a's continuity, momentum and largest |mu| over candidates j0 .. j1 - 1.
 
     Every candidate interacts with a fluid particle; delta-SPH (diffusion, 0 = off) only between
@@ -60,7 +61,8 @@ def fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction):
     boundary factor. Candidates outside the support contribute nothing: the kernel gradient is 0
     there; the particle itself contributes nothing either (r_aa = 0, v_aa = 0). constants are
     pair_constants'. The levers (physics/schemes.py: riemann the limiter eta, stress the SPS
-    tau / rho^2 of the sorted particles, correction their L) are None when off; Numba decides each
+    tau / rho^2 of the sorted particles, correction their L, hydrostatic the share of their P / rho^2
+    that keeps the plain gradient under the correction) are None when off; Numba decides each
     branch on a lever being None when it compiles, so the loop holds no branch and a lever that is
     off is absent from it."""
     (h, inv_h, inv_h4, support2, eta2, alpha_fluid, alpha_boundary, diffusion, hydrostatic_gradient,
@@ -76,6 +78,8 @@ def fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction):
     tiny2 = 1e-18 * h * h  # r^2 of a's own candidate, whose pair terms all vanish, is raised to this
     if correction is not None:
         l_xx, l_xz, l_zz = correction[0, a], correction[1, a], correction[2, a]
+        if hydrostatic is not None:
+            hydrostatic_a = hydrostatic[a]
     if stress is not None:
         tau_xx, tau_xz, tau_zz = stress[0, a], stress[1, a], stress[2, a]
     drho = 0.0
@@ -125,6 +129,14 @@ def fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction):
                                           l_xz + fluid_b * (correction[1, b] - l_xz),
                                           l_zz + fluid_b * (correction[2, b] - l_zz), rx, rz, g)
             half = 0.5 * dissipation
+            if hydrostatic is not None:
+                # the still water's hydrostatic pressure keeps the plain gradient (physics/correction.py)
+                hydrostatic_b = hydrostatic[b]
+                own -= hydrostatic_a
+                other -= hydrostatic_b
+                plain = massb * (hydrostatic_a + hydrostatic_b) * g
+                ax -= plain * rx
+                az -= plain * rz
             ax -= massb * ((own + half) * gax + (other + half) * gbx)
             az -= massb * ((own + half) * gaz + (other + half) * gbz)
             if corrected_continuity:
@@ -284,7 +296,7 @@ def rates_of_slice(first, last, n_owned, prepared, params, shifting, out):
     take disjoint slices at once (solver/threads.py), and as every particle's sums are its own, the
     bits do not depend on how the particles are shared out."""
     return slice_sums(pair_constants(params, None, None), first, last, n_owned, prepared, params, shifting,
-                      out, None, None, None)
+                      out, None, None, None, None)
 
 
 @nb.njit(**INNER)
@@ -308,31 +320,32 @@ def pair_constants(params, riemann, stress):
 
 
 @nb.njit(**INNER)
-def slice_sums(constants, first, last, n_owned, prepared, params, shifting, out, riemann, stress, correction):
-    """The pair sums of the sorted particles first .. last - 1, with the levers riemann, stress and
-    correction (None when off; physics/schemes.py). Each kernel has its own copy of the loops (the
-    kernel is an argument of the inlined sums), so no kernel's branches sit in the loop of
-    another."""
+def slice_sums(constants, first, last, n_owned, prepared, params, shifting, out, riemann, stress, correction,
+               hydrostatic):
+    """The pair sums of the sorted particles first .. last - 1, with the levers riemann, stress,
+    correction and hydrostatic (None when off; physics/schemes.py). Each kernel has its own copy of
+    the loops (the kernel is an argument of the inlined sums), so no kernel's branches sit in the loop
+    of another."""
     order = prepared.order
     ranges = prepared.ranges
     s = prepared.sorted
     kid = params.kid
     if kid == CUBIC:
         return _traverse(constants, cubic_g, cubic_w, first, last, n_owned, order, ranges, s,
-                         params, shifting, out, riemann, stress, correction)
+                         params, shifting, out, riemann, stress, correction, hydrostatic)
     if kid == WENDLAND:
         return _traverse(constants, wendland_g, wendland_w, first, last, n_owned, order, ranges,
-                         s, params, shifting, out, riemann, stress, correction)
+                         s, params, shifting, out, riemann, stress, correction, hydrostatic)
     if kid == QUINTIC:
         return _traverse(constants, quintic_g, quintic_w, first, last, n_owned, order, ranges,
-                         s, params, shifting, out, riemann, stress, correction)
+                         s, params, shifting, out, riemann, stress, correction, hydrostatic)
     return _traverse(constants, gaussian_g, gaussian_w, first, last, n_owned, order, ranges, s,
-                     params, shifting, out, riemann, stress, correction)
+                     params, shifting, out, riemann, stress, correction, hydrostatic)
 
 
 @nb.njit(**INNER)
 def _traverse(constants, kernel_g, kernel_w, first, last, n_owned, order, ranges, s, params,
-              shifting, out, riemann, stress, correction):
+              shifting, out, riemann, stress, correction, hydrostatic):
     optional = shifting or params.xsph > 0.0
     h, inv_h, inv_h4, support2, eta2 = constants[0], constants[1], constants[2], constants[3], constants[4]
     pairs = 0
@@ -350,7 +363,8 @@ def _traverse(constants, kernel_g, kernel_w, first, last, n_owned, order, ranges
             j0 = ranges[a, k, 0]
             j1 = ranges[a, k, 1]
             if is_fluid:
-                d, fx, fz, m, count = fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction)
+                d, fx, fz, m, count = fluid_sums(kernel_g, j0, j1, a, s, constants, riemann, stress, correction,
+                                                  hydrostatic)
                 ax += fx
                 az += fz
             elif params.boundary_continuity and s.fluid_before[j1] > s.fluid_before[j0]:  # else no fluid near

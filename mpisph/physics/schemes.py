@@ -24,7 +24,11 @@
   kernel_correction_continuity = false the fluid's continuity keeps the plain gradient too, and the
   correction acts on the momentum equation alone: the density rate is then that of the particles'
   kernel sum, as without the correction (docs/propagation.md: with the corrected continuity the
-  flume's water column packs down near the bed over a wave train while its density stays put).
+  flume's water column packs down near the bed over a wave train while its density stays put). With
+  kernel_correction_pressure = "dynamic" the still water's hydrostatic pressure P_h = rho0 g (d - z)
+  keeps the plain gradient and L acts on P - P_h alone: beside a vertical wall L changes across the
+  support, and on the whole pressure, which grows downwards, that drives a circulation
+  (docs/schemes.md).
 
 The pair terms of every lever are in physics/rates.py's fluid_sums, which this module's pair sums share
 with the plain ones. A lever that is off is absent from the compiled loop, not multiplied by zero: its
@@ -36,7 +40,7 @@ from __future__ import annotations
 
 import numba as nb
 
-from .correction import correction_matrices
+from .correction import correction_matrices, hydrostatic_shares
 from .rates import pair_constants, prepare, rates_of_slice, slice_sums
 from .sps import sps_stress
 from .vector import VECTOR
@@ -51,13 +55,16 @@ def uses_pre_pass(params) -> bool:
 def pair_sum_function(prepared, params):
     """The slice function of a pair sum (as physics/rates.py rates_of_slice) and the extra arguments it
     takes after out: rates_of_slice and none with every lever off, else scheme_rates_of_slice with the
-    limiter (or None), the SPS stress and the correction matrices (each None when off)."""
+    limiter (or None), the SPS stress, the correction matrices and the hydrostatic shares of the
+    pressure (each None when off)."""
     if not (params.riemann or uses_pre_pass(params)):
         return rates_of_slice, ()
     riemann = float(params.riemann_limiter) if params.riemann else None
     stress = sps_stress(prepared, params) if params.laminar_sps else None
     correction = correction_matrices(prepared, params) if params.kernel_correction else None
-    return scheme_rates_of_slice, (riemann, stress, correction)
+    hydrostatic = hydrostatic_shares(prepared, params) if params.kernel_correction and params.correction_dynamic \
+        else None
+    return scheme_rates_of_slice, (riemann, stress, correction, hydrostatic)
 
 
 def compute_scheme_rates(n_owned, particles, grid, params, shifting, out) -> int:
@@ -68,10 +75,12 @@ def compute_scheme_rates(n_owned, particles, grid, params, shifting, out) -> int
 
 
 @nb.njit(nogil=True, **VECTOR)
-def scheme_rates_of_slice(first, last, n_owned, prepared, params, shifting, out, riemann, stress, correction):
+def scheme_rates_of_slice(first, last, n_owned, prepared, params, shifting, out, riemann, stress, correction,
+                          hydrostatic):
     """rates_of_slice with the levers: riemann the limiter eta or None, stress the SPS tau / rho^2 of the
-    sorted particles (physics/sps.py) or None, correction their L (physics/correction.py) or None. The
+    sorted particles (physics/sps.py) or None, correction their L and hydrostatic the share of their
+    P / rho^2 that keeps the plain gradient (physics/correction.py) or None. The
     levers go down as arguments of their own: Numba prunes a branch on an argument being None, not on
     an item of a tuple."""
     return slice_sums(pair_constants(params, riemann, stress), first, last, n_owned, prepared, params, shifting,
-                      out, riemann, stress, correction)
+                      out, riemann, stress, correction, hydrostatic)
