@@ -19,12 +19,12 @@ import json
 import sys
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from mpisph.analysis.theory import wave_period
 from mpisph.config import load_case
 from mpisph.errors import CaseError
+from mpisph.io.rundir import read_snapshot, snapshots
 from mpisph.state import FLUID
 
 # distance from the paddle's rest position (m) and height above the bed (fractions of the depth)
@@ -101,24 +101,19 @@ def read_frames(run_dir: Path, t0: float, t1: float, period):
     """(t, x, z, u, w) of the fluid in every snapshot from t0 to t1, and the snapshots per period (None
     for still water, period None); CaseError if they are not a whole fraction of the period apart or
     too few."""
-    path = run_dir / "run.h5"
-    if not path.is_file():
-        raise CaseError(f"{run_dir} has no run.h5; give the --out directory of a run with snapshots")
-    with h5py.File(path, "r") as f:
-        steps, times = f["snapshot_step"][:], f["snapshot_time"][:]
-        chosen = [(s, t) for s, t in zip(steps, times) if t0 - 1e-6 <= t <= t1 + 1e-6]
-        if len(chosen) < 2:
-            raise CaseError(f"{run_dir} has fewer than two snapshots from {t0:g} s to {t1:g} s; rerun with "
-                            f"--set run.snapshot_interval=... (a fraction of the wave period)")
-        per_period = None if period is None else period / (chosen[1][1] - chosen[0][1])
-        if per_period is not None and abs(per_period - round(per_period)) > 0.01:
-            raise CaseError(f"the snapshots are not a whole fraction of the wave period {period:g} s apart; "
-                            f"rerun with --set run.snapshot_interval={period / 8:g}")
-        frames = []
-        for step, t in chosen:
-            snap = f["snapshots"][f"{step:08d}"]
-            fluid = snap["kind"][:] == FLUID
-            frames.append((float(t), *(snap[n][:][fluid].astype(float) for n in ("x", "z", "u", "w"))))
+    chosen = [(t, path) for _, t, path in snapshots(run_dir) if t0 - 1e-6 <= t <= t1 + 1e-6]
+    if len(chosen) < 2:
+        raise CaseError(f"{run_dir} has fewer than two snapshots from {t0:g} s to {t1:g} s; rerun with "
+                        f"--set run.snapshot_interval=... (a fraction of the wave period)")
+    per_period = None if period is None else period / (chosen[1][0] - chosen[0][0])
+    if per_period is not None and abs(per_period - round(per_period)) > 0.01:
+        raise CaseError(f"the snapshots are not a whole fraction of the wave period {period:g} s apart; "
+                        f"rerun with --set run.snapshot_interval={period / 8:g}")
+    frames = []
+    for t, path in chosen:
+        _, fields = read_snapshot(path)
+        fluid = fields["kind"] == FLUID
+        frames.append((t, *(fields[n][fluid].astype(float) for n in ("x", "z", "u", "w"))))
     return frames, None if per_period is None else int(round(per_period))
 
 

@@ -133,6 +133,11 @@ def _fluid(g, dx, bed_x, bed_z, surface):
     return fx[inside], fz[inside]
 
 
+def fill_level(geometry) -> float:
+    """The level the builder fills the water to, whose hydrostatic pressure the initial densities hold."""
+    return geometry.column_height if geometry.kind == "dam_break" else geometry.water_depth
+
+
 def build(case, stroke: float = 0.0):
     """All particles of the case, in global-id order, and the domain box."""
     g, dx = case.geometry, case.particles.dx
@@ -148,7 +153,7 @@ def build(case, stroke: float = 0.0):
     thickness = first_offset + 0.5 * dx * (g.boundary_layers - 1)  # from the outline to the last layer
     behind = stroke / 2.0 + thickness + 2.0 * dx if g.kind == "flume" else 0.0
     wx, wz, px, pz = _boundaries(g, dx, bed_x, bed_z, behind, first_offset)
-    surface = g.column_height if g.kind == "dam_break" else g.water_depth
+    surface = fill_level(g)
     fx, fz = _fluid(g, dx, bed_x, bed_z, surface)
 
     x = np.concatenate([fx, wx, px])

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CaseError, Interrupted, RunError
-from ..geometry.flume import build
+from ..geometry.flume import build, fill_level
 from ..geometry.gauges import make_gauges
 from ..parallel.decomposition import Decomposition
 from ..physics.correction import CORRECTION_WALLS
@@ -79,7 +79,7 @@ class Simulation:
                                               ph.sps_smagorinsky, ph.sps_blin, case.particles.dx,
                                               ph.kernel_correction, ph.kernel_correction_continuity,
                                               CORRECTION_WALLS[ph.kernel_correction_walls],
-                                              ph.kernel_correction_pressure == "dynamic", _filled_level(case.geometry))
+                                              ph.kernel_correction_pressure == "dynamic", fill_level(case.geometry))
         self.integrator = make_integrator(case)
         self.wavemaker = make_wavemaker(case)
         self.absorber = self.wavemaker if isinstance(self.wavemaker, ActiveAbsorber) else None
@@ -284,8 +284,3 @@ class Simulation:
         self.initial_mass = float(state["initial_mass"])
         if self.absorber is not None:
             self.absorber.restore(state["absorber"])
-
-
-def _filled_level(geometry) -> float:
-    """The level the builder fills the water to, whose hydrostatic pressure the initial densities hold."""
-    return geometry.column_height if geometry.kind == "dam_break" else geometry.water_depth
